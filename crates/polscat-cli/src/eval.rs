@@ -1,0 +1,186 @@
+//! `polscat eval`: a model's Mueller-matrix BRDF on a scan or a geometry list.
+
+use crate::output::{write_table, Format};
+use anyhow::{bail, Context};
+use polscat::data::{read_geometries, GeometryRow};
+use polscat::{load_model, Estimate, Polarization, PolarizationParameters, Stokes};
+use std::path::PathBuf;
+
+/// Arguments of `polscat eval`.
+#[derive(clap::Args, Debug)]
+pub struct EvalArgs {
+    /// Model file (TOML).
+    pub model: PathBuf,
+    /// Angle of incidence θi in degrees, in [0, 90).
+    #[arg(long, allow_hyphen_values = true, requires = "scan")]
+    pub incidence: Option<String>,
+    /// Signed in-plane scan of θs, START:STOP:STEP in degrees (negative = source side).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        requires = "incidence",
+        conflicts_with = "geometry"
+    )]
+    pub scan: Option<String>,
+    /// Azimuth φs of the scan in degrees (default 0, the plane of incidence).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "0",
+        requires = "scan"
+    )]
+    pub azimuth: String,
+    /// CSV file whose header contains theta_i,theta_s,phi_s (degrees); other columns ignored.
+    #[arg(long, required_unless_present = "scan")]
+    pub geometry: Option<PathBuf>,
+    /// Incident polarization (s, p, 45, -45, R, L, unpolarized, or I,Q,U,V): output the
+    /// scattered Stokes vector and brdf, eta, dop, docp instead of the Mueller matrix.
+    #[arg(long, allow_hyphen_values = true)]
+    pub polarization: Option<String>,
+    /// Add standard-error columns (se00 … se33, or *_se with --polarization).
+    #[arg(long)]
+    pub stderr: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: Format,
+}
+
+/// Parses a number argument, naming the option in the error.
+pub fn parse_number(option: &str, text: &str) -> anyhow::Result<f64> {
+    let x: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("{option}: '{text}' is not a number"))?;
+    if !x.is_finite() {
+        bail!("{option}: '{text}' is not a finite number");
+    }
+    Ok(x)
+}
+
+/// The signed scattering angles of `START:STOP:STEP`, inclusive of STOP when it falls on
+/// the grid (to within 1e-9 of a step).
+pub fn parse_scan(text: &str) -> anyhow::Result<Vec<f64>> {
+    let parts: Vec<&str> = text.split(':').collect();
+    if parts.len() != 3 {
+        bail!("--scan: expected START:STOP:STEP in degrees, got '{text}'");
+    }
+    let start = parse_number("--scan START", parts[0])?;
+    let stop = parse_number("--scan STOP", parts[1])?;
+    let step = parse_number("--scan STEP", parts[2])?;
+    if step == 0.0 {
+        bail!("--scan: STEP must not be 0");
+    }
+    if (stop - start) * step < 0.0 {
+        bail!("--scan: STEP {step} goes away from STOP {stop} (START {start})");
+    }
+    for (name, x) in [("START", start), ("STOP", stop)] {
+        if x.abs() > 90.0 {
+            bail!("--scan: {name} {x}° is outside [-90°, 90°]");
+        }
+    }
+    let count = ((stop - start) / step + 1e-9).floor() as usize + 1;
+    if count > 100_000_000 {
+        bail!("--scan: {count} points is too many");
+    }
+    Ok((0..count).map(|i| start + step * i as f64).collect())
+}
+
+/// The geometries an `eval`-like command asks for: a scan at one incidence and azimuth, or
+/// the rows of a geometry file.
+pub fn plan_geometries(
+    incidence: Option<&str>,
+    scan: Option<&str>,
+    azimuth: &str,
+    geometry: Option<&std::path::Path>,
+) -> anyhow::Result<Vec<GeometryRow>> {
+    if let Some(path) = geometry {
+        return Ok(read_geometries(path)?);
+    }
+    let theta_i = parse_number(
+        "--incidence",
+        incidence.context("--incidence is required with --scan")?,
+    )?;
+    if !(0.0..90.0).contains(&theta_i) {
+        bail!("--incidence: {theta_i}° is outside [0°, 90°)");
+    }
+    let phi = parse_number("--azimuth", azimuth)?;
+    let angles = parse_scan(scan.context("--scan or --geometry is required")?)?;
+    angles
+        .into_iter()
+        .map(|t| {
+            GeometryRow::from_degrees(theta_i, t, phi).map_err(|e| anyhow::anyhow!("--scan: {e}"))
+        })
+        .collect()
+}
+
+/// The scattered Stokes vector of incident light `s_in` and its standard error (elements
+/// of `F` taken as independent).
+pub fn stokes_of(e: &Estimate, s_in: &Stokes) -> (Stokes, Stokes) {
+    let s = e.value * s_in;
+    let var = e.stderr.component_mul(&e.stderr) * s_in.component_mul(s_in);
+    (s, var.map(f64::sqrt))
+}
+
+pub fn run(a: EvalArgs) -> anyhow::Result<()> {
+    let polarization = a
+        .polarization
+        .as_deref()
+        .map(|p| p.parse::<Polarization>())
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("--polarization: {e}"))?;
+    let model = load_model(&a.model)?;
+    let rows = plan_geometries(
+        a.incidence.as_deref(),
+        a.scan.as_deref(),
+        &a.azimuth,
+        a.geometry.as_deref(),
+    )?;
+    let geometries: Vec<_> = rows.iter().map(|r| r.geometry).collect();
+    let estimates = model.estimate_many(&geometries);
+
+    let mut columns: Vec<String> = ["theta_i", "theta_s", "phi_s"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let angles = |i: usize, v: &mut Vec<f64>| {
+        let (ti, ts, ps) = rows[i].evaluated_degrees();
+        v.extend([ti, ts, ps]);
+    };
+    match polarization {
+        None => {
+            columns.extend((0..16).map(|k| format!("m{}{}", k / 4, k % 4)));
+            if a.stderr {
+                columns.extend((0..16).map(|k| format!("se{}{}", k / 4, k % 4)));
+            }
+            write_table(&columns, rows.len(), a.format, |i, v| {
+                angles(i, v);
+                let e = &estimates[i];
+                // nalgebra is column-major; the output is row-major.
+                v.extend((0..16).map(|k| e.value[(k / 4, k % 4)]));
+                if a.stderr {
+                    v.extend((0..16).map(|k| e.stderr[(k / 4, k % 4)]));
+                }
+            })
+        }
+        Some(pol) => {
+            let names = ["I", "Q", "U", "V", "brdf", "eta", "dop", "docp"];
+            columns.extend(names.iter().map(|s| s.to_string()));
+            if a.stderr {
+                columns.extend(names.iter().map(|s| format!("{s}_se")));
+            }
+            let s_in = pol.stokes();
+            write_table(&columns, rows.len(), a.format, |i, v| {
+                angles(i, v);
+                let (s, se) = stokes_of(&estimates[i], &s_in);
+                let p = PolarizationParameters::of(&s);
+                v.extend(s.iter());
+                v.extend([p.brdf, p.eta, p.dop, p.docp]);
+                if a.stderr {
+                    let pe = PolarizationParameters::stderr_of(&s, &se);
+                    v.extend(se.iter());
+                    v.extend([pe.brdf, pe.eta, pe.dop, pe.docp]);
+                }
+            })
+        }
+    }
+}

@@ -1,0 +1,42 @@
+//! `polscat`: the command line over the polscat library (CONTRACT.md).
+
+mod eval;
+mod models;
+mod output;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Polarized light scattering by glossy and matte paints: Mueller-matrix BRDF models.
+#[derive(Parser, Debug)]
+#[command(name = "polscat", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Evaluate a model's Mueller-matrix BRDF (or BTDF) on a scan or a list of geometries.
+    Eval(eval::EvalArgs),
+    /// List every component type with its parameters, units, defaults and ranges.
+    Models(models::ModelsArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Eval(a) => eval::run(a),
+        Command::Models(a) => models::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if output::is_broken_pipe(&e) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("polscat: error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,118 @@
+//! Writing records as CSV or JSON, fast: rows are formatted in parallel chunks with `ryu`
+//! and written in order through one buffered writer.
+
+use rayon::prelude::*;
+use std::io::Write;
+
+/// Output format of tabular commands.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Comma-separated values with a header line.
+    Csv,
+    /// A JSON array of objects.
+    Json,
+}
+
+/// Appends `x` in the shortest form that reads back to the same `f64`.
+#[inline]
+pub fn push_f64(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
+    if x.is_finite() {
+        let s = buf.format_finite(x);
+        out.push_str(s.strip_suffix(".0").unwrap_or(s));
+    } else if x.is_nan() {
+        out.push_str("NaN");
+    } else if x > 0.0 {
+        out.push_str("inf");
+    } else {
+        out.push_str("-inf");
+    }
+}
+
+/// Writes `rows` records of the given columns to stdout; `fill(i, values)` puts the
+/// `columns.len()` numbers of record `i` into `values`.
+pub fn write_table<F>(
+    columns: &[String],
+    rows: usize,
+    format: Format,
+    fill: F,
+) -> anyhow::Result<()>
+where
+    F: Fn(usize, &mut Vec<f64>) + Sync,
+{
+    const CHUNK: usize = 2048;
+    let stdout = std::io::stdout();
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
+    match format {
+        Format::Csv => writeln!(w, "{}", columns.join(","))?,
+        Format::Json => write!(w, "[")?,
+    }
+    let chunks = rows.div_ceil(CHUNK);
+    // Format a few chunks at a time in parallel, then write them in order.
+    let batch = 4 * rayon::current_num_threads().max(1);
+    let mut start_chunk = 0;
+    while start_chunk < chunks {
+        let end_chunk = (start_chunk + batch).min(chunks);
+        let texts: Vec<String> = (start_chunk..end_chunk)
+            .into_par_iter()
+            .map(|c| {
+                let mut s = String::with_capacity(CHUNK * columns.len() * 24);
+                let mut buf = ryu::Buffer::new();
+                let mut values = Vec::with_capacity(columns.len());
+                for i in c * CHUNK..((c + 1) * CHUNK).min(rows) {
+                    values.clear();
+                    fill(i, &mut values);
+                    match format {
+                        Format::Csv => {
+                            for (k, v) in values.iter().enumerate() {
+                                if k > 0 {
+                                    s.push(',');
+                                }
+                                push_f64(&mut s, &mut buf, *v);
+                            }
+                            s.push('\n');
+                        }
+                        Format::Json => {
+                            if i > 0 {
+                                s.push(',');
+                            }
+                            s.push_str("\n  {");
+                            for (k, (name, v)) in columns.iter().zip(&values).enumerate() {
+                                if k > 0 {
+                                    s.push_str(", ");
+                                }
+                                s.push('"');
+                                s.push_str(name);
+                                s.push_str("\": ");
+                                if v.is_finite() {
+                                    push_f64(&mut s, &mut buf, *v);
+                                } else {
+                                    s.push_str("null");
+                                }
+                            }
+                            s.push('}');
+                        }
+                    }
+                }
+                s
+            })
+            .collect();
+        for t in texts {
+            w.write_all(t.as_bytes())?;
+        }
+        start_chunk = end_chunk;
+    }
+    if format == Format::Json {
+        writeln!(w, "\n]")?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Whether an error is a closed stdout (e.g. `polscat eval … | head`), which is not a
+/// failure of the program.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}

@@ -1,0 +1,430 @@
+//! Reading geometry lists and measured data (CSV, as CONTRACT.md describes).
+//!
+//! Both kinds of file have a header with `theta_i,theta_s,phi_s` (degrees). A measured-data
+//! file may add any of `brdf`, `eta` (degrees), `dop`, `docp` and the Mueller elements
+//! `m00 … m33`, each optionally with an uncertainty column of the same name plus `_err`
+//! (one standard deviation), and an optional `polarization` column naming the incident
+//! state. Other columns are ignored; lines starting with `#` are comments; an empty cell
+//! means "not measured at this point".
+
+use crate::geometry::{Geometry, GeometryError};
+use crate::polar::Polarization;
+use std::fmt;
+use std::path::Path;
+
+/// The error of reading a geometry or data file: it names the file, and the line and
+/// column where there is one.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{origin}: {message}")]
+pub struct DataError {
+    /// File name.
+    pub origin: String,
+    /// What is wrong, and where.
+    pub message: String,
+}
+
+/// A measurable quantity of a scattered beam.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// BRDF for the incident polarization with no analyzer (sr⁻¹).
+    Brdf,
+    /// Principal angle of polarization (degrees).
+    Eta,
+    /// Degree of polarization.
+    Dop,
+    /// Degree of circular polarization.
+    Docp,
+    /// Mueller-matrix element `m_rc` (sr⁻¹).
+    Mueller(usize, usize),
+}
+
+impl Quantity {
+    /// Every quantity, in column order.
+    pub fn all() -> Vec<Quantity> {
+        let mut v = vec![Quantity::Brdf, Quantity::Eta, Quantity::Dop, Quantity::Docp];
+        v.extend((0..16).map(|i| Quantity::Mueller(i / 4, i % 4)));
+        v
+    }
+
+    /// The column name.
+    pub fn column(&self) -> String {
+        match self {
+            Quantity::Brdf => "brdf".into(),
+            Quantity::Eta => "eta".into(),
+            Quantity::Dop => "dop".into(),
+            Quantity::Docp => "docp".into(),
+            Quantity::Mueller(r, c) => format!("m{r}{c}"),
+        }
+    }
+}
+
+impl fmt::Display for Quantity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.column())
+    }
+}
+
+/// One geometry as written in a file, in degrees, with its validated form.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeometryRow {
+    /// θi as written (degrees).
+    pub theta_i: f64,
+    /// θs as written (degrees; negative is the signed in-plane convention).
+    pub theta_s: f64,
+    /// φs as written (degrees).
+    pub phi_s: f64,
+    /// The validated geometry.
+    pub geometry: Geometry,
+}
+
+impl GeometryRow {
+    /// A row from angles in degrees, validated as [`Geometry::from_degrees`].
+    ///
+    /// # Errors
+    /// [`GeometryError`] for angles outside the domain.
+    pub fn from_degrees(theta_i: f64, theta_s: f64, phi_s: f64) -> Result<Self, GeometryError> {
+        Ok(GeometryRow {
+            theta_i,
+            theta_s,
+            phi_s,
+            geometry: Geometry::from_degrees(theta_i, theta_s, phi_s)?,
+        })
+    }
+
+    /// The angles as evaluated, in degrees: `(θi, |θs|, φs)` with `φs + 180°` for a negative
+    /// written `θs`.
+    pub fn evaluated_degrees(&self) -> (f64, f64, f64) {
+        if self.theta_s < 0.0 {
+            (self.theta_i, -self.theta_s, self.phi_s + 180.0)
+        } else {
+            (self.theta_i, self.theta_s, self.phi_s)
+        }
+    }
+
+    /// The signed in-plane scattering angle: `θs` on the specular side (`cos φs > 0`),
+    /// `−θs` on the source side. Useful for plotting in-plane scans.
+    pub fn signed_theta_s(&self) -> f64 {
+        let t = self.geometry.theta_s.to_degrees();
+        if self.geometry.phi_s.cos() < 0.0 {
+            -t
+        } else {
+            t
+        }
+    }
+}
+
+/// One measured value with its optional standard uncertainty.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Observation {
+    /// What was measured.
+    pub quantity: Quantity,
+    /// The value.
+    pub value: f64,
+    /// One standard deviation, if the file gives it.
+    pub err: Option<f64>,
+}
+
+/// One row of measured data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeasuredPoint {
+    /// Where.
+    pub row: GeometryRow,
+    /// Incident polarization state of the row.
+    pub polarization: Polarization,
+    /// The quantities measured there.
+    pub observations: Vec<Observation>,
+}
+
+/// A measured data set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeasuredData {
+    /// The file it came from.
+    pub origin: String,
+    /// The quantity columns present, in file order.
+    pub quantities: Vec<Quantity>,
+    /// The rows.
+    pub points: Vec<MeasuredPoint>,
+}
+
+struct Table {
+    origin: String,
+    headers: Vec<String>,
+    rows: Vec<(u64, csv::StringRecord)>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Result<Table, DataError> {
+        let origin = path.display().to_string();
+        let file = std::fs::File::open(path).map_err(|e| DataError {
+            origin: origin.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::from_reader(file, origin)
+    }
+
+    fn from_reader(reader: impl std::io::Read, origin: String) -> Result<Table, DataError> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .flexible(false)
+            .from_reader(reader);
+        let err = |message: String| DataError {
+            origin: origin.clone(),
+            message,
+        };
+        let headers: Vec<String> = rdr
+            .headers()
+            .map_err(|e| err(format!("cannot read the header: {e}")))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let mut rows = Vec::new();
+        for rec in rdr.records() {
+            let rec = rec.map_err(|e| err(format!("{e}")))?;
+            let line = rec.position().map_or(0, |p| p.line());
+            rows.push((line, rec));
+        }
+        Ok(Table {
+            origin,
+            headers,
+            rows,
+        })
+    }
+
+    fn column(&self, name: &str) -> Option<usize> {
+        self.headers.iter().position(|h| h == name)
+    }
+
+    fn err(&self, message: String) -> DataError {
+        DataError {
+            origin: self.origin.clone(),
+            message,
+        }
+    }
+
+    fn geometry_columns(&self) -> Result<[usize; 3], DataError> {
+        let names = ["theta_i", "theta_s", "phi_s"];
+        let found: Vec<Option<usize>> = names.iter().map(|n| self.column(n)).collect();
+        let missing: Vec<&str> = names
+            .iter()
+            .zip(&found)
+            .filter(|(_, f)| f.is_none())
+            .map(|(n, _)| *n)
+            .collect();
+        if !missing.is_empty() {
+            return Err(self.err(format!(
+                "missing column(s) {} (the header must contain theta_i,theta_s,phi_s)",
+                missing.join(", ")
+            )));
+        }
+        Ok([found[0].unwrap(), found[1].unwrap(), found[2].unwrap()])
+    }
+
+    fn number(
+        &self,
+        line: u64,
+        rec: &csv::StringRecord,
+        col: usize,
+    ) -> Result<Option<f64>, DataError> {
+        let cell = rec.get(col).unwrap_or("");
+        if cell.is_empty() {
+            return Ok(None);
+        }
+        match cell.parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(Some(x)),
+            _ => Err(self.err(format!(
+                "line {line}, column '{}': '{cell}' is not a finite number",
+                self.headers[col]
+            ))),
+        }
+    }
+
+    fn geometry(
+        &self,
+        line: u64,
+        rec: &csv::StringRecord,
+        cols: [usize; 3],
+    ) -> Result<GeometryRow, DataError> {
+        let mut v = [0.0; 3];
+        for (slot, &c) in v.iter_mut().zip(&cols) {
+            *slot = self.number(line, rec, c)?.ok_or_else(|| {
+                self.err(format!(
+                    "line {line}, column '{}': empty cell",
+                    self.headers[c]
+                ))
+            })?;
+        }
+        let geometry = Geometry::from_degrees(v[0], v[1], v[2]).map_err(|e| {
+            let col = match e {
+                GeometryError::Incidence(_) => "theta_i",
+                _ => "theta_s",
+            };
+            self.err(format!("line {line}, column '{col}': {e}"))
+        })?;
+        Ok(GeometryRow {
+            theta_i: v[0],
+            theta_s: v[1],
+            phi_s: v[2],
+            geometry,
+        })
+    }
+}
+
+/// Reads the geometries of a CSV file whose header contains `theta_i,theta_s,phi_s`.
+///
+/// # Errors
+/// [`DataError`] for an unreadable file, missing columns, or a cell that is not a finite
+/// number or is out of the angular domain (naming the line and column).
+pub fn read_geometries(path: &Path) -> Result<Vec<GeometryRow>, DataError> {
+    let table = Table::read(path)?;
+    let cols = table.geometry_columns()?;
+    let rows: Result<Vec<_>, _> = table
+        .rows
+        .iter()
+        .map(|(line, rec)| table.geometry(*line, rec, cols))
+        .collect();
+    let rows = rows?;
+    if rows.is_empty() {
+        return Err(table.err("no geometry rows".into()));
+    }
+    Ok(rows)
+}
+
+/// Reads a measured-data file. `default_polarization` applies to rows without a
+/// `polarization` column (CONTRACT.md: default 45°).
+///
+/// # Errors
+/// [`DataError`] for missing geometry columns, no quantity column, non-numeric cells,
+/// negative or zero uncertainties, angles out of range, or an unknown polarization.
+pub fn read_measured(
+    path: &Path,
+    default_polarization: Polarization,
+) -> Result<MeasuredData, DataError> {
+    let table = Table::read(path)?;
+    measured_from_table(table, default_polarization)
+}
+
+/// [`read_measured`] from text in memory; `origin` names it in errors.
+///
+/// # Errors
+/// As [`read_measured`].
+pub fn parse_measured(
+    text: &str,
+    origin: &str,
+    default_polarization: Polarization,
+) -> Result<MeasuredData, DataError> {
+    let table = Table::from_reader(text.as_bytes(), origin.to_string())?;
+    measured_from_table(table, default_polarization)
+}
+
+fn measured_from_table(
+    table: Table,
+    default_polarization: Polarization,
+) -> Result<MeasuredData, DataError> {
+    let cols = table.geometry_columns()?;
+    let pol_col = table.column("polarization");
+    let mut quantities = Vec::new();
+    let mut qcols = Vec::new();
+    for q in Quantity::all() {
+        if let Some(c) = table.column(&q.column()) {
+            quantities.push(q);
+            qcols.push((q, c, table.column(&format!("{}_err", q.column()))));
+        }
+    }
+    if quantities.is_empty() {
+        return Err(table.err(
+            "no measured quantity: expected at least one column of brdf, eta, dop, docp, m00 … m33"
+                .into(),
+        ));
+    }
+    let mut points = Vec::with_capacity(table.rows.len());
+    for (line, rec) in &table.rows {
+        let row = table.geometry(*line, rec, cols)?;
+        let polarization = match pol_col {
+            Some(c) if !rec.get(c).unwrap_or("").is_empty() => rec[c]
+                .parse::<Polarization>()
+                .map_err(|e| table.err(format!("line {line}, column 'polarization': {e}")))?,
+            _ => default_polarization,
+        };
+        let mut observations = Vec::new();
+        for &(quantity, c, ec) in &qcols {
+            let Some(value) = table.number(*line, rec, c)? else {
+                continue;
+            };
+            let err = match ec {
+                Some(ec) => match table.number(*line, rec, ec)? {
+                    Some(e) if e > 0.0 => Some(e),
+                    Some(e) => {
+                        return Err(table.err(format!(
+                            "line {line}, column '{}': uncertainty {e} must be positive",
+                            table.headers[ec]
+                        )))
+                    }
+                    None => None,
+                },
+                None => None,
+            };
+            if quantity == Quantity::Eta && value.abs() > 180.0 {
+                return Err(table.err(format!(
+                    "line {line}, column 'eta': {value}° is outside [-180°, 180°]"
+                )));
+            }
+            observations.push(Observation {
+                quantity,
+                value,
+                err,
+            });
+        }
+        points.push(MeasuredPoint {
+            row,
+            polarization,
+            observations,
+        });
+    }
+    if points.is_empty() {
+        return Err(table.err("no data rows".into()));
+    }
+    Ok(MeasuredData {
+        origin: table.origin,
+        quantities,
+        points,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn measured_file_with_errors_and_gaps_is_read() {
+        let text = "theta_i,theta_s,phi_s,brdf,brdf_err,eta,wavelength\n60,-30,0,0.1,0.01,,633\n60,30,0,0.2,0.02,85,633\n";
+        let d = parse_measured(text, "x.csv", Polarization::Plus45).unwrap();
+        assert_eq!(d.quantities, vec![Quantity::Brdf, Quantity::Eta]);
+        assert_eq!(d.points[0].observations.len(), 1);
+        assert_eq!(d.points[1].observations[1].value, 85.0);
+        assert!((d.points[0].row.signed_theta_s() + 30.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_measured_files_are_rejected_with_their_line_and_column() {
+        let cases = [
+            ("theta_i,theta_s,brdf\n1,2,3\n", "phi_s"),
+            ("theta_i,theta_s,phi_s,brdf\n60,10,0,abc\n", "'brdf'"),
+            (
+                "theta_i,theta_s,phi_s,brdf,brdf_err\n60,10,0,1,-0.1\n",
+                "brdf_err",
+            ),
+            ("theta_i,theta_s,phi_s,brdf\n95,10,0,1\n", "theta_i"),
+            (
+                "theta_i,theta_s,phi_s,other\n60,10,0,1\n",
+                "no measured quantity",
+            ),
+        ];
+        for (text, needle) in cases {
+            let e = parse_measured(text, "bad.csv", Polarization::Plus45)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle) && e.starts_with("bad.csv"), "{e}");
+        }
+    }
+}

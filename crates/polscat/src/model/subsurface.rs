@@ -1,0 +1,157 @@
+//! Volume scattering beneath a smooth interface: single scattering (THEORY.md Sec. 4) and
+//! totally diffuse scattering (Sec. 5).
+
+use crate::geometry::Geometry;
+use crate::phase::{PhaseFunction, PhaseKind};
+use crate::polar::fresnel::transmission_real;
+use crate::polar::{
+    internal_diffuse_reflectance, mueller_of_jones, Complex, Jones, Mueller, SpBasis, Vec3,
+};
+use std::f64::consts::PI;
+
+/// Refraction of an external direction at polar angle `θ` into the binder, and the Fresnel
+/// transmission amplitudes from air at that angle.
+#[derive(Clone, Copy, Debug)]
+struct Refracted {
+    /// `cos θ` outside.
+    cos_out: f64,
+    /// `cos θ'` inside, `sqrt(1 − sin²θ/n²)`.
+    cos_in: f64,
+    t_s: f64,
+    t_p: f64,
+}
+
+impl Refracted {
+    /// `None` when no real refracted ray exists (only possible for `n < 1`).
+    #[inline]
+    fn new(theta: f64, n: f64) -> Option<Self> {
+        let (sin, cos) = theta.sin_cos();
+        if sin > n {
+            return None;
+        }
+        let (t_s, t_p, cos_in) = transmission_real(cos, n);
+        Some(Refracted {
+            cos_out: cos,
+            cos_in,
+            t_s,
+            t_p,
+        })
+    }
+
+    /// First row of `M(diag(t_s, t_p))`: `(½(t_s²+t_p²), ½(t_s²−t_p²))`; for a diagonal
+    /// real Jones matrix it is also the first column.
+    #[inline]
+    fn intensity_pair(&self) -> (f64, f64) {
+        let (a, b) = (self.t_s * self.t_s, self.t_p * self.t_p);
+        (0.5 * (a + b), 0.5 * (a - b))
+    }
+}
+
+/// A Mueller matrix whose only non-zero elements are the top-left 2×2 block
+/// `scale · (a_s, b_s)ᵀ (a_i, b_i)`: what a depolarizing interior leaves between two
+/// diagonal Fresnel transmissions.
+#[inline]
+fn depolarized_block(scale: f64, out: (f64, f64), inc: (f64, f64)) -> Mueller {
+    let mut m = Mueller::zeros();
+    m[(0, 0)] = scale * out.0 * inc.0;
+    m[(0, 1)] = scale * out.0 * inc.1;
+    m[(1, 0)] = scale * out.1 * inc.0;
+    m[(1, 1)] = scale * out.1 * inc.1;
+    m
+}
+
+/// Single scattering by pigment beneath a smooth binder surface (THEORY.md Sec. 4),
+/// SCATMECH's `First_Diffuse_BRDF_Model`:
+/// `F = ω c_i' c_s' / (cos θi cos θs (c_i' + c_s')) · M(T(θs)) R_out P R_in M(T(θi))`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SingleScatter {
+    n: f64,
+    phase: PhaseFunction,
+    albedo: f64,
+}
+
+impl SingleScatter {
+    /// Binder index `n > 0` (real), phase function, single-scattering albedo `ω ∈ [0, 1]`.
+    pub fn new(n: f64, phase: PhaseFunction, albedo: f64) -> Self {
+        SingleScatter { n, phase, albedo }
+    }
+
+    /// The BRDF (sr⁻¹); zero where a direction cannot enter the binder.
+    #[inline]
+    pub fn mueller(&self, g: &Geometry) -> Mueller {
+        let n = self.n;
+        let (Some(inc), Some(out)) = (Refracted::new(g.theta_i, n), Refracted::new(g.theta_s, n))
+        else {
+            return Mueller::zeros();
+        };
+        let scale = self.albedo * inc.cos_in * out.cos_in
+            / (inc.cos_out * out.cos_out * (inc.cos_in + out.cos_in));
+        let sin_i = g.theta_i.sin();
+        let k_in = Vec3::new(sin_i / n, 0.0, -inc.cos_in);
+        let (sin_s, _) = g.theta_s.sin_cos();
+        let (sp, cp) = g.phi_s.sin_cos();
+        let k_out = Vec3::new(sin_s * cp / n, sin_s * sp / n, out.cos_in);
+        match self.phase.kind {
+            PhaseKind::Hg => {
+                let p = self.phase.hg.eval(k_in.dot(&k_out).clamp(-1.0, 1.0));
+                depolarized_block(scale * p, out.intensity_pair(), inc.intensity_pair())
+            }
+            PhaseKind::RayleighHg => {
+                let (b_in, b_out) = (SpBasis::of(&k_in), SpBasis::of(&k_out));
+                let (inner, c) = PhaseFunction::rayleigh_jones(&k_in, &b_in, &k_out, &b_out);
+                let diag = |a: f64, b: f64| {
+                    Jones::new(
+                        Complex::new(a, 0.0),
+                        Complex::new(0.0, 0.0),
+                        Complex::new(0.0, 0.0),
+                        Complex::new(b, 0.0),
+                    )
+                };
+                let j = diag(out.t_s, out.t_p) * inner * diag(inc.t_s, inc.t_p);
+                let p = self.phase.hg.eval(c) * 2.0 / (1.0 + c * c);
+                mueller_of_jones(&j) * (scale * p)
+            }
+        }
+    }
+}
+
+/// Totally diffuse scattering beneath a smooth binder surface (THEORY.md Sec. 5): a
+/// depolarizing Lambertian bulk of reflectance `ρ` with repeated internal reflection,
+/// `F = ρ/π · 1/(1 − ρR) · c_i' c_s'/(cos θi cos θs) · M(T(θs)) D M(T(θi))`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diffuse {
+    n: f64,
+    reflectance: f64,
+    /// `ρ/(π(1 − ρR))`, with `R` integrated once at construction.
+    prefactor: f64,
+}
+
+impl Diffuse {
+    /// Binder index `n > 0`, bulk reflectance `ρ ∈ [0, 1]`.
+    pub fn new(n: f64, reflectance: f64) -> Self {
+        let r = internal_diffuse_reflectance(n);
+        Diffuse {
+            n,
+            reflectance,
+            prefactor: reflectance / (PI * (1.0 - reflectance * r)),
+        }
+    }
+
+    /// The bulk reflectance `ρ`.
+    pub fn reflectance(&self) -> f64 {
+        self.reflectance
+    }
+
+    /// The BRDF (sr⁻¹).
+    #[inline]
+    pub fn mueller(&self, g: &Geometry) -> Mueller {
+        let (Some(inc), Some(out)) = (
+            Refracted::new(g.theta_i, self.n),
+            Refracted::new(g.theta_s, self.n),
+        ) else {
+            return Mueller::zeros();
+        };
+        let scale = self.prefactor * inc.cos_in * out.cos_in / (inc.cos_out * out.cos_out);
+        depolarized_block(scale, out.intensity_pair(), inc.intensity_pair())
+    }
+}
