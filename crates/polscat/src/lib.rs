@@ -23,6 +23,7 @@
 
 pub mod config;
 pub mod data;
+pub mod fit;
 pub mod geometry;
 pub mod model;
 pub mod phase;

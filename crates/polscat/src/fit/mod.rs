@@ -1,0 +1,635 @@
+//! Fitting a model to a measured scan: bounded least squares with standard errors.
+//!
+//! The problem ([`ScanFit`]: a model file, a measured data set and the free parameters)
+//! is kept apart from the solver ([`LevenbergMarquardt`], generic over any
+//! [`LeastSquares`] problem). A fit minimizes
+//!
+//! ```text
+//! χ² = Σ_points Σ_quantities r², with
+//!   r = (ln F_model − ln F_data) / (σ/F_data)      for brdf (it spans decades),
+//!   r = wrap₉₀(η_model − η_data) / σ               for eta, an axis: the difference is
+//!                                                  taken modulo 180° into [−90°, 90°),
+//!   r = (x_model − x_data) / σ                     for dop, docp and m00 … m33,
+//! ```
+//!
+//! where `σ` is the quantity's `_err` column (unit weights, with a note, where there is
+//! none), and the model's values come from its Mueller matrix applied to each point's
+//! incident Stokes vector, `PolarizationParameters::of(F·S_in)` (THEORY.md Sec. 2).
+//!
+//! Parameters are applied by writing them into the model's TOML table and rebuilding the
+//! model with [`crate::config::model_from_table`], so every component type the schema
+//! knows — present or future, closed-form or Monte Carlo — can be fitted through its spec
+//! table, with the same validation as a model file. Monte Carlo components keep their
+//! `seed` during the fit (common random numbers), so χ² is a smooth function of the
+//! parameters; the error of the one Monte Carlo realization is reported separately
+//! ([`FittedParameter::stderr_monte_carlo`]).
+//!
+//! Standard errors come from the covariance `(JᵀJ)⁻¹ · χ²/dof` at the minimum; a
+//! parameter held at a bound is reported as such and kept fixed in the covariance.
+
+mod lm;
+mod params;
+
+pub use lm::{LeastSquares, LevenbergMarquardt, Minimum, Progress, Termination};
+pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath};
+
+use crate::config::{self, ConfigError};
+use crate::data::{MeasuredData, Quantity};
+use crate::geometry::Geometry;
+use crate::model::{Estimate, Model};
+use crate::polar::{PolarizationParameters, Stokes};
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+
+/// The error of setting up or running a fit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    /// The model file is invalid (or a value the fit tried is, which the bounds prevent).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A parameter path that names no fittable parameter.
+    #[error("free parameter '{path}': {message}")]
+    Path {
+        /// The path as given.
+        path: String,
+        /// Why, and what would be valid.
+        message: String,
+    },
+    /// A bound outside the key's valid range, or an empty box.
+    #[error("free parameter '{path}': {message}")]
+    Bound {
+        /// The path.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A data file without a usable measurement.
+    #[error("{origin}: {message}")]
+    NoData {
+        /// The data file.
+        origin: String,
+        /// What is missing.
+        message: String,
+    },
+    /// No free parameter, or as many as there are measurements.
+    #[error("{origin}: {residuals} measured value(s) cannot determine {parameters} free parameter(s); free fewer parameters or measure more")]
+    TooFewData {
+        /// The data file.
+        origin: String,
+        /// The number of residuals.
+        residuals: usize,
+        /// The number of free parameters.
+        parameters: usize,
+    },
+    /// The data do not determine some parameters separately.
+    #[error("the fit is singular: {message}; the data cannot tell {} apart — fix one of them or free a different combination", degenerate.join(", "))]
+    Singular {
+        /// The degenerate parameters' paths.
+        degenerate: Vec<String>,
+        /// How they are degenerate.
+        message: String,
+    },
+    /// The solver ran out of iterations.
+    #[error("the fit did not converge in {iterations} iterations (χ² = {chi2:.6}); allow more iterations or start nearer")]
+    NotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// χ² reached.
+        chi2: f64,
+    },
+    /// No free parameter was given.
+    #[error("nothing to fit: give at least one free parameter")]
+    NothingFree,
+    /// The model text could not be edited.
+    #[error("cannot write the fitted model: {message}")]
+    Edit {
+        /// Why.
+        message: String,
+    },
+}
+
+/// One measured value as the fit compares it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Term {
+    quantity: Quantity,
+    /// The measured value (`ln brdf` for brdf).
+    value: f64,
+    /// Its standard error on the compared scale (`σ/brdf` for brdf).
+    sigma: f64,
+}
+
+/// One measured point: where, with what incident light, and what was measured.
+#[derive(Clone, Debug, PartialEq)]
+struct Point {
+    geometry: Geometry,
+    s_in: Stokes,
+    terms: Vec<Term>,
+}
+
+/// The least-squares problem of fitting a model file to a measured data set.
+#[derive(Clone, Debug)]
+pub struct ScanFit {
+    model_text: String,
+    model_origin: String,
+    data_origin: String,
+    table: toml::Table,
+    params: Vec<FreeParameter>,
+    points: Vec<Point>,
+    residual_count: usize,
+    quantities: Vec<Quantity>,
+    notes: Vec<String>,
+}
+
+/// The wrapped difference of two axis angles in degrees, in `[−90°, 90°)`.
+pub fn axis_difference(a: f64, b: f64) -> f64 {
+    (a - b + 90.0).rem_euclid(180.0) - 90.0
+}
+
+/// Natural log with a floor, so a model that vanishes at a point gives a large, finite
+/// residual rather than `−∞`.
+fn ln_floor(x: f64) -> f64 {
+    x.max(1e-300).ln()
+}
+
+/// The model's value of `quantity` on the compared scale.
+fn predicted(quantity: Quantity, e: &Estimate, p: &PolarizationParameters) -> f64 {
+    match quantity {
+        Quantity::Brdf => ln_floor(p.brdf),
+        Quantity::Eta => p.eta,
+        Quantity::Dop => p.dop,
+        Quantity::Docp => p.docp,
+        Quantity::Mueller(r, c) => e.value[(r, c)],
+    }
+}
+
+/// The residual of one term for the model's prediction.
+fn residual(t: &Term, model: f64) -> f64 {
+    match t.quantity {
+        Quantity::Eta => axis_difference(model, t.value) / t.sigma,
+        _ => (model - t.value) / t.sigma,
+    }
+}
+
+impl ScanFit {
+    /// The problem of fitting the model file `model_text` (named `model_origin` in errors)
+    /// to `data`, with the free parameters `free`.
+    ///
+    /// # Errors
+    /// [`FitError::Config`] for an invalid model, [`FitError::Path`] / [`FitError::Bound`]
+    /// for a bad free parameter, [`FitError::NoData`] when no measured value is usable,
+    /// [`FitError::TooFewData`] when there are no more values than parameters.
+    pub fn new(
+        model_text: &str,
+        model_origin: &str,
+        data: &MeasuredData,
+        free: &[FreeSpec],
+    ) -> Result<Self, FitError> {
+        let table: toml::Table =
+            model_text
+                .parse()
+                .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                    origin: model_origin.to_string(),
+                    message: e.message().to_string(),
+                })?;
+        config::model_from_table(&table, model_origin)?;
+        if free.is_empty() {
+            return Err(FitError::NothingFree);
+        }
+        let (params, mut notes) = params::resolve(&table, free)?;
+
+        let mut points = Vec::with_capacity(data.points.len());
+        let mut unweighted = BTreeMap::new();
+        let mut nonpositive = 0;
+        let mut quantities = Vec::new();
+        for p in &data.points {
+            let mut terms = Vec::with_capacity(p.observations.len());
+            for o in &p.observations {
+                let term = match o.quantity {
+                    Quantity::Brdf => {
+                        if o.value <= 0.0 {
+                            nonpositive += 1;
+                            continue;
+                        }
+                        Term {
+                            quantity: o.quantity,
+                            value: o.value.ln(),
+                            sigma: o.err.map_or(1.0, |e| e / o.value),
+                        }
+                    }
+                    q => Term {
+                        quantity: q,
+                        value: o.value,
+                        sigma: o.err.unwrap_or(1.0),
+                    },
+                };
+                if o.err.is_none() {
+                    *unweighted.entry(o.quantity.column()).or_insert(0usize) += 1;
+                }
+                if !quantities.contains(&o.quantity) {
+                    quantities.push(o.quantity);
+                }
+                terms.push(term);
+            }
+            if !terms.is_empty() {
+                points.push(Point {
+                    geometry: p.row.geometry,
+                    s_in: p.polarization.stokes(),
+                    terms,
+                });
+            }
+        }
+        if nonpositive > 0 {
+            notes.push(format!(
+                "{nonpositive} brdf value(s) ≤ 0 left out: brdf is compared on a log scale"
+            ));
+        }
+        for (q, count) in &unweighted {
+            let scale = if q == "brdf" {
+                "σ = 1 on ln brdf"
+            } else if q == "eta" {
+                "σ = 1°"
+            } else {
+                "σ = 1"
+            };
+            notes.push(format!(
+                "{count} {q} value(s) have no {q}_err: unit weights ({scale}); the standard errors are scaled by χ²/dof"
+            ));
+        }
+        let residual_count: usize = points.iter().map(|p| p.terms.len()).sum();
+        if residual_count == 0 {
+            return Err(FitError::NoData {
+                origin: data.origin.clone(),
+                message: "no usable measured value (every quantity cell is empty, or brdf ≤ 0)"
+                    .into(),
+            });
+        }
+        if residual_count <= params.len() {
+            return Err(FitError::TooFewData {
+                origin: data.origin.clone(),
+                residuals: residual_count,
+                parameters: params.len(),
+            });
+        }
+        quantities.sort_by_key(|q| Quantity::all().iter().position(|a| a == q));
+        Ok(ScanFit {
+            model_text: model_text.to_string(),
+            model_origin: model_origin.to_string(),
+            data_origin: data.origin.clone(),
+            table,
+            params,
+            points,
+            residual_count,
+            quantities,
+            notes,
+        })
+    }
+
+    /// The free parameters, in the order given.
+    pub fn parameters(&self) -> &[FreeParameter] {
+        &self.params
+    }
+
+    /// The starting values.
+    pub fn start(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.start).collect()
+    }
+
+    /// Notes about the set-up (unit weights, values left out, clamped starts).
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    /// The quantities compared, in column order.
+    pub fn quantities(&self) -> &[Quantity] {
+        &self.quantities
+    }
+
+    /// The number of measured values compared.
+    pub fn residual_count(&self) -> usize {
+        self.residual_count
+    }
+
+    /// The model with the free parameters set to `x`.
+    ///
+    /// # Errors
+    /// [`FitError::Config`] if `x` is outside the keys' ranges.
+    pub fn model_at(&self, x: &[f64]) -> Result<Model, FitError> {
+        let t = params::apply(&self.table, &self.params, x);
+        Ok(config::model_from_table(&t, &self.model_origin)?)
+    }
+
+    /// The model file's text with the free parameters set to `x`, comments and layout kept.
+    ///
+    /// # Errors
+    /// [`FitError::Edit`] if the text cannot be edited.
+    pub fn fitted_text(&self, x: &[f64]) -> Result<String, FitError> {
+        edit_model_text(&self.model_text, &self.params, x)
+    }
+
+    /// The model's estimates at every point.
+    fn estimates(&self, model: &Model) -> Vec<Estimate> {
+        self.points
+            .par_iter()
+            .with_min_len(8)
+            .map(|p| model.estimate(&p.geometry))
+            .collect()
+    }
+
+    /// Residuals and, per residual, the standard error of the model's prediction (nonzero
+    /// only for Monte Carlo components) in the same units.
+    fn residuals_with_model_error(
+        &self,
+        x: &[f64],
+    ) -> Result<(DVector<f64>, DVector<f64>), FitError> {
+        let model = self.model_at(x)?;
+        let estimates = self.estimates(&model);
+        let mut r = Vec::with_capacity(self.residual_count);
+        let mut m = Vec::with_capacity(self.residual_count);
+        for (p, e) in self.points.iter().zip(&estimates) {
+            let s = e.value * p.s_in;
+            let se = (e.stderr.component_mul(&e.stderr) * p.s_in.component_mul(&p.s_in))
+                .map(f64::sqrt);
+            let pp = PolarizationParameters::of(&s);
+            let pe = PolarizationParameters::stderr_of(&s, &se);
+            for t in &p.terms {
+                r.push(residual(t, predicted(t.quantity, e, &pp)));
+                let model_se = match t.quantity {
+                    Quantity::Brdf if pp.brdf > 0.0 => pe.brdf / pp.brdf,
+                    Quantity::Brdf => 0.0,
+                    Quantity::Eta => pe.eta,
+                    Quantity::Dop => pe.dop,
+                    Quantity::Docp => pe.docp,
+                    Quantity::Mueller(i, j) => e.stderr[(i, j)],
+                };
+                m.push(model_se / t.sigma);
+            }
+        }
+        Ok((DVector::from_vec(r), DVector::from_vec(m)))
+    }
+}
+
+impl LeastSquares for ScanFit {
+    type Error = FitError;
+
+    fn parameter_count(&self) -> usize {
+        self.params.len()
+    }
+
+    fn residuals(&self, x: &[f64]) -> Result<DVector<f64>, FitError> {
+        let model = self.model_at(x)?;
+        let estimates = self.estimates(&model);
+        let mut r = Vec::with_capacity(self.residual_count);
+        for (p, e) in self.points.iter().zip(&estimates) {
+            let pp = PolarizationParameters::of(&(e.value * p.s_in));
+            r.extend(
+                p.terms
+                    .iter()
+                    .map(|t| residual(t, predicted(t.quantity, e, &pp))),
+            );
+        }
+        Ok(DVector::from_vec(r))
+    }
+}
+
+/// One fitted parameter.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FittedParameter {
+    /// Its path (`component[1].g`, or a bare key when tied).
+    pub path: String,
+    /// The fitted value.
+    pub value: f64,
+    /// Its standard error from `(JᵀJ)⁻¹ · χ²/dof`; `None` when held at a bound.
+    pub stderr: Option<f64>,
+    /// The part of its error due to the Monte Carlo noise of the fixed random numbers
+    /// (add in quadrature to `stderr`); 0 for closed-form models.
+    pub stderr_monte_carlo: Option<f64>,
+    /// The starting value.
+    pub start: f64,
+    /// Lower end of the search box.
+    pub lower: f64,
+    /// Upper end of the search box (`None` for unbounded).
+    pub upper: Option<f64>,
+    /// Whether the fit stopped on a bound.
+    pub at_bound: bool,
+}
+
+/// The result of a fit: values, uncertainties and goodness of fit.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FitReport {
+    /// The model file.
+    pub model: String,
+    /// The data file.
+    pub data: String,
+    /// The fitted parameters, in the order given.
+    pub parameters: Vec<FittedParameter>,
+    /// Correlation matrix of the parameters (row-major; `None` where a parameter is held
+    /// at a bound).
+    pub correlation: Vec<Vec<Option<f64>>>,
+    /// `χ² = Σ r²` at the minimum.
+    pub chi2: f64,
+    /// Degrees of freedom: measured values − free parameters.
+    pub dof: usize,
+    /// `χ²/dof` (≈ 1 for a model that explains the data within their errors).
+    pub reduced_chi2: f64,
+    /// The number of measured values compared.
+    pub residuals: usize,
+    /// χ² by quantity.
+    pub chi2_by_quantity: BTreeMap<String, f64>,
+    /// Solver iterations (Jacobian evaluations).
+    pub iterations: usize,
+    /// Model evaluations over all points.
+    pub evaluations: usize,
+    /// Akaike information criterion `χ² + 2k` (k free parameters): compare fits of the
+    /// same data; lower is better. Omits a constant common to every model of the data.
+    pub aic: f64,
+    /// Bayesian information criterion `χ² + k ln N` (N measured values), as `aic`.
+    pub bic: f64,
+    /// Whether the model has Monte Carlo components (nonzero standard errors).
+    pub monte_carlo: bool,
+    /// Notes on the set-up and the result.
+    pub notes: Vec<String>,
+}
+
+impl FitReport {
+    /// The fitted values, in parameter order.
+    pub fn values(&self) -> Vec<f64> {
+        self.parameters.iter().map(|p| p.value).collect()
+    }
+}
+
+/// Runs `solver` on `problem` and computes the report. `observe` sees each iteration.
+///
+/// # Errors
+/// [`FitError::NotConverged`], [`FitError::Singular`] (naming the degenerate parameters),
+/// or an evaluation error.
+pub fn fit(
+    problem: &ScanFit,
+    solver: &LevenbergMarquardt,
+    observe: impl FnMut(&Progress),
+) -> Result<FitReport, FitError> {
+    let lower: Vec<f64> = problem.params.iter().map(|p| p.lower).collect();
+    let upper: Vec<f64> = problem.params.iter().map(|p| p.upper).collect();
+    let min = solver.minimize(problem, &problem.start(), &lower, &upper, observe)?;
+    if !min.termination.converged() {
+        return Err(FitError::NotConverged {
+            iterations: min.iterations,
+            chi2: min.chi2,
+        });
+    }
+    let n = problem.params.len();
+    let at_bound: Vec<bool> = (0..n)
+        .map(|i| {
+            let tol = 1e-9 * min.x[i].abs().max(1.0);
+            (min.x[i] - lower[i]).abs() <= tol || (min.x[i] - upper[i]).abs() <= tol
+        })
+        .collect();
+    let interior: Vec<usize> = (0..n).filter(|&i| !at_bound[i]).collect();
+    let dof = problem.residual_count - n;
+    let reduced = min.chi2 / dof as f64;
+
+    // Covariance of the interior parameters, those at a bound held fixed.
+    let ji = DMatrix::from_fn(min.jacobian.nrows(), interior.len(), |r, c| {
+        min.jacobian[(r, interior[c])]
+    });
+    let (_, model_err) = problem.residuals_with_model_error(&min.x)?;
+    let monte_carlo = model_err.iter().any(|&m| m > 0.0);
+    let mut stderr = vec![None; n];
+    let mut stderr_mc = vec![None; n];
+    let mut correlation = vec![vec![None; n]; n];
+    if !interior.is_empty() {
+        let inv = covariance_unscaled(&ji, &interior, &problem.params)?;
+        // Error of the fitted values due to the Monte Carlo noise of the model's prediction:
+        // δx = −(JᵀJ)⁻¹ Jᵀ δr, with δr of standard deviations `model_err`, independent.
+        let jm = DMatrix::from_fn(ji.nrows(), ji.ncols(), |r, c| ji[(r, c)] * model_err[r]);
+        let mc = &inv * (jm.transpose() * &jm) * &inv;
+        for (a, &i) in interior.iter().enumerate() {
+            stderr[i] = Some((inv[(a, a)] * reduced).sqrt());
+            stderr_mc[i] = Some(mc[(a, a)].max(0.0).sqrt());
+            for (b, &k) in interior.iter().enumerate() {
+                correlation[i][k] = Some(inv[(a, b)] / (inv[(a, a)] * inv[(b, b)]).sqrt());
+            }
+        }
+    }
+
+    let mut chi2_by_quantity = BTreeMap::new();
+    let mut k = 0;
+    for p in &problem.points {
+        for t in &p.terms {
+            *chi2_by_quantity.entry(t.quantity.column()).or_insert(0.0) +=
+                min.residuals[k] * min.residuals[k];
+            k += 1;
+        }
+    }
+    let mut notes = problem.notes.clone();
+    for (i, p) in problem.params.iter().enumerate() {
+        if at_bound[i] {
+            notes.push(format!(
+                "{} stopped at its bound {}; it is held fixed there in the covariance, and has no standard error",
+                p.path, min.x[i]
+            ));
+        }
+    }
+    if monte_carlo {
+        notes.push("the model has Monte Carlo components: their seeds were held fixed during the fit (common random numbers), so χ² is smooth in the parameters; 'stderr' does not include the Monte Carlo error of the one realization, which 'stderr_monte_carlo' gives (add in quadrature)".into());
+    }
+    let kf = n as f64;
+    let nf = problem.residual_count as f64;
+    Ok(FitReport {
+        model: problem.model_origin.clone(),
+        data: problem.data_origin.clone(),
+        parameters: problem
+            .params
+            .iter()
+            .enumerate()
+            .map(|(i, p)| FittedParameter {
+                path: p.path.clone(),
+                value: min.x[i],
+                stderr: stderr[i],
+                stderr_monte_carlo: stderr_mc[i],
+                start: p.start,
+                lower: p.lower,
+                upper: p.upper.is_finite().then_some(p.upper),
+                at_bound: at_bound[i],
+            })
+            .collect(),
+        correlation,
+        chi2: min.chi2,
+        dof,
+        reduced_chi2: reduced,
+        residuals: problem.residual_count,
+        chi2_by_quantity,
+        iterations: min.iterations,
+        evaluations: min.evaluations,
+        aic: min.chi2 + 2.0 * kf,
+        bic: min.chi2 + kf * nf.ln(),
+        monte_carlo,
+        notes,
+    })
+}
+
+/// `(JᵀJ)⁻¹` for the columns `interior` of the Jacobian, or the degenerate parameters.
+fn covariance_unscaled(
+    j: &DMatrix<f64>,
+    interior: &[usize],
+    params: &[FreeParameter],
+) -> Result<DMatrix<f64>, FitError> {
+    let m = j.ncols();
+    let norms: Vec<f64> = (0..m).map(|c| j.column(c).norm()).collect();
+    let dead: Vec<String> = (0..m)
+        .filter(|&c| norms[c] == 0.0 || !norms[c].is_finite())
+        .map(|c| params[interior[c]].path.clone())
+        .collect();
+    if !dead.is_empty() {
+        return Err(FitError::Singular {
+            message: format!("χ² does not depend on {}", dead.join(", ")),
+            degenerate: dead,
+        });
+    }
+    // Column-normalized, so the condition number measures correlation, not units.
+    let jn = DMatrix::from_fn(j.nrows(), m, |r, c| j[(r, c)] / norms[c]);
+    let svd = jn.clone().svd(false, true);
+    let s = &svd.singular_values;
+    let smax = s.max();
+    let (kmin, smin) = s.argmin();
+    // Forward differences are good to ~1e-7 relative; a normalized singular value below
+    // 1e-6 is a linear combination the data do not constrain (|correlation| > 1 − 5e-13).
+    if smin < 1e-6 * smax {
+        let v_t = svd.v_t.as_ref().expect("asked for V");
+        let row = v_t.row(kmin);
+        let degenerate: Vec<String> = (0..m)
+            .filter(|&c| row[c].abs() > 0.1)
+            .map(|c| params[interior[c]].path.clone())
+            .collect();
+        return Err(FitError::Singular {
+            message: format!(
+                "a combination of {} leaves χ² unchanged (normalized singular value {:.1e})",
+                degenerate.join(", "),
+                smin / smax
+            ),
+            degenerate,
+        });
+    }
+    let inv_n = (jn.transpose() * &jn)
+        .try_inverse()
+        .ok_or_else(|| FitError::Singular {
+            degenerate: params.iter().map(|p| p.path.clone()).collect(),
+            message: "JᵀJ cannot be inverted".into(),
+        })?;
+    Ok(DMatrix::from_fn(m, m, |a, b| {
+        inv_n[(a, b)] / (norms[a] * norms[b])
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eta_differences_wrap_as_axes() {
+        assert!((axis_difference(89.0, -89.0) - (-2.0)).abs() < 1e-12);
+        assert!((axis_difference(-89.0, 89.0) - 2.0).abs() < 1e-12);
+        assert!((axis_difference(10.0, 5.0) - 5.0).abs() < 1e-12);
+        assert!((axis_difference(100.0, -80.0)).abs() < 1e-12);
+    }
+}
