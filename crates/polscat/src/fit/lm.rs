@@ -317,7 +317,10 @@ mod tests {
             .minimize(&decay(), &[0.5, 2.0], &[0.0, 0.0], &[10.0, 10.0], |_| {})
             .unwrap();
         assert!(m.termination.converged());
-        assert!((m.x[0] - 3.0).abs() < 1e-6 && (m.x[1] - 0.4).abs() < 1e-6, "{m:?}");
+        assert!(
+            (m.x[0] - 3.0).abs() < 1e-6 && (m.x[1] - 0.4).abs() < 1e-6,
+            "{m:?}"
+        );
         assert!(m.chi2 < 1e-12);
     }
 

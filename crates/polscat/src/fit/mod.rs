@@ -348,8 +348,8 @@ impl ScanFit {
         let mut m = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
             let s = e.value * p.s_in;
-            let se = (e.stderr.component_mul(&e.stderr) * p.s_in.component_mul(&p.s_in))
-                .map(f64::sqrt);
+            let se =
+                (e.stderr.component_mul(&e.stderr) * p.s_in.component_mul(&p.s_in)).map(f64::sqrt);
             let pp = PolarizationParameters::of(&s);
             let pe = PolarizationParameters::stderr_of(&s, &se);
             for t in &p.terms {

@@ -414,11 +414,11 @@ pub fn edit_model_text(
     params: &[FreeParameter],
     values: &[f64],
 ) -> Result<String, FitError> {
-    let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e: toml_edit::TomlError| {
-        FitError::Edit {
-            message: e.to_string(),
-        }
-    })?;
+    let mut doc: toml_edit::DocumentMut =
+        text.parse()
+            .map_err(|e: toml_edit::TomlError| FitError::Edit {
+                message: e.to_string(),
+            })?;
     for (p, &x) in params.iter().zip(values) {
         let x = tidy(x);
         for (i, key) in &p.targets {
@@ -492,10 +492,13 @@ reflectance = 0.05
 
     #[test]
     fn bounds_default_to_the_range_of_the_key() {
-        let p = free("component[1].g component[2].weight component[2].reflectance=0.01:0.5")
-            .unwrap();
+        let p =
+            free("component[1].g component[2].weight component[2].reflectance=0.01:0.5").unwrap();
         assert!(p[0].lower > -1.0 && p[0].lower < -0.999_999 && p[0].upper < 1.0);
-        assert_eq!((p[1].lower, p[1].upper, p[1].start), (0.0, f64::INFINITY, 1.0));
+        assert_eq!(
+            (p[1].lower, p[1].upper, p[1].start),
+            (0.0, f64::INFINITY, 1.0)
+        );
         assert_eq!((p[2].lower, p[2].upper), (0.01, 0.5));
     }
 
@@ -532,8 +535,14 @@ reflectance = 0.05
     fn the_fitted_file_keeps_comments_and_layout() {
         let p = free("slopes.rms component[1].g component[2].weight").unwrap();
         let out = edit_model_text(RED, &p, &[0.0712345678912345, 0.61, 0.8]).unwrap();
-        assert!(out.contains("rms = 0.07123456789 }   # binder surface"), "{out}");
-        assert!(out.contains("g = 0.61              # forward-peaked"), "{out}");
+        assert!(
+            out.contains("rms = 0.07123456789 }   # binder surface"),
+            "{out}"
+        );
+        assert!(
+            out.contains("g = 0.61              # forward-peaked"),
+            "{out}"
+        );
         assert!(out.starts_with("# red paint\nmode"));
         let back = crate::config::parse_model(&out, "fitted").unwrap();
         assert_eq!(back.components()[2].weight, 0.8);
