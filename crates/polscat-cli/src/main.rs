@@ -1,6 +1,8 @@
 //! `polscat`: the command line over the polscat library (CONTRACT.md).
 
 mod eval;
+mod fit;
+mod fit_plot;
 mod models;
 mod output;
 
@@ -19,6 +21,8 @@ struct Cli {
 enum Command {
     /// Evaluate a model's Mueller-matrix BRDF (or BTDF) on a scan or a list of geometries.
     Eval(eval::EvalArgs),
+    /// Fit a model's parameters to a measured scan, with standard errors.
+    Fit(fit::FitArgs),
     /// List every component type with its parameters, units, defaults and ranges.
     Models(models::ModelsArgs),
 }
@@ -28,6 +32,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
         Command::Models(a) => models::run(a),
+        Command::Fit(a) => fit::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

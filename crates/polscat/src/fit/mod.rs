@@ -34,7 +34,8 @@ pub use lm::{LeastSquares, LevenbergMarquardt, Minimum, Progress, Termination};
 pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath};
 
 use crate::config::{self, ConfigError};
-use crate::data::{MeasuredData, Quantity};
+use crate::data::{GeometryRow, MeasuredData, Quantity};
+use crate::polar::Polarization;
 use crate::geometry::Geometry;
 use crate::model::{Estimate, Model};
 use crate::polar::{PolarizationParameters, Stokes};
@@ -117,12 +118,18 @@ struct Term {
     value: f64,
     /// Its standard error on the compared scale (`σ/brdf` for brdf).
     sigma: f64,
+    /// The value as measured (brdf itself, not its log).
+    measured: f64,
+    /// The uncertainty as the file gives it.
+    err: Option<f64>,
 }
 
 /// One measured point: where, with what incident light, and what was measured.
 #[derive(Clone, Debug, PartialEq)]
 struct Point {
+    row: GeometryRow,
     geometry: Geometry,
+    polarization: Polarization,
     s_in: Stokes,
     terms: Vec<Term>,
 }
@@ -160,6 +167,19 @@ fn predicted(quantity: Quantity, e: &Estimate, p: &PolarizationParameters) -> f6
         Quantity::Dop => p.dop,
         Quantity::Docp => p.docp,
         Quantity::Mueller(r, c) => e.value[(r, c)],
+    }
+}
+
+/// The value of `quantity` for a model's Mueller matrix `m` (sr⁻¹) and incident Stokes
+/// vector `s_in`, in the units of a measured-data file (brdf in sr⁻¹, eta in degrees).
+pub fn model_quantity(quantity: Quantity, m: &crate::polar::Mueller, s_in: &Stokes) -> f64 {
+    let p = PolarizationParameters::of(&(m * s_in));
+    match quantity {
+        Quantity::Brdf => p.brdf,
+        Quantity::Eta => p.eta,
+        Quantity::Dop => p.dop,
+        Quantity::Docp => p.docp,
+        Quantity::Mueller(r, c) => m[(r, c)],
     }
 }
 
@@ -215,12 +235,16 @@ impl ScanFit {
                             quantity: o.quantity,
                             value: o.value.ln(),
                             sigma: o.err.map_or(1.0, |e| e / o.value),
+                            measured: o.value,
+                            err: o.err,
                         }
                     }
                     q => Term {
                         quantity: q,
                         value: o.value,
                         sigma: o.err.unwrap_or(1.0),
+                        measured: o.value,
+                        err: o.err,
                     },
                 };
                 if o.err.is_none() {
@@ -233,7 +257,9 @@ impl ScanFit {
             }
             if !terms.is_empty() {
                 points.push(Point {
+                    row: p.row,
                     geometry: p.row.geometry,
+                    polarization: p.polarization,
                     s_in: p.polarization.stokes(),
                     terms,
                 });
@@ -327,6 +353,48 @@ impl ScanFit {
         edit_model_text(&self.model_text, &self.params, x)
     }
 
+    /// Whether the model has Monte Carlo components: its estimate at the first point has a
+    /// nonzero standard error at the starting values.
+    ///
+    /// # Errors
+    /// As [`ScanFit::model_at`].
+    pub fn is_monte_carlo(&self) -> Result<bool, FitError> {
+        let model = self.model_at(&self.start())?;
+        let e = model.estimate(&self.points[0].geometry);
+        Ok(e.stderr.iter().any(|&s| s > 0.0))
+    }
+
+    /// Every measured value beside the model's prediction with parameters `x`, in data
+    /// order (for plots and residual tables).
+    ///
+    /// # Errors
+    /// As [`ScanFit::model_at`].
+    pub fn compare(&self, x: &[f64]) -> Result<Vec<Comparison>, FitError> {
+        let model = self.model_at(x)?;
+        let estimates = self.estimates(&model);
+        let mut out = Vec::with_capacity(self.residual_count);
+        for (p, e) in self.points.iter().zip(&estimates) {
+            let pp = PolarizationParameters::of(&(e.value * p.s_in));
+            for t in &p.terms {
+                let compared = predicted(t.quantity, e, &pp);
+                out.push(Comparison {
+                    row: p.row,
+                    polarization: p.polarization,
+                    quantity: t.quantity,
+                    measured: t.measured,
+                    err: t.err,
+                    model: if t.quantity == Quantity::Brdf {
+                        pp.brdf
+                    } else {
+                        compared
+                    },
+                    residual: residual(t, compared),
+                });
+            }
+        }
+        Ok(out)
+    }
+
     /// The model's estimates at every point.
     fn estimates(&self, model: &Model) -> Vec<Estimate> {
         self.points
@@ -390,6 +458,25 @@ impl LeastSquares for ScanFit {
         }
         Ok(DVector::from_vec(r))
     }
+}
+
+/// One measured value beside the model's prediction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Comparison {
+    /// Where it was measured.
+    pub row: GeometryRow,
+    /// The incident polarization.
+    pub polarization: Polarization,
+    /// What was measured.
+    pub quantity: Quantity,
+    /// The measured value (brdf in sr⁻¹, eta in degrees).
+    pub measured: f64,
+    /// Its uncertainty, if the file gives one.
+    pub err: Option<f64>,
+    /// The model's value, in the same units.
+    pub model: f64,
+    /// The weighted residual the fit minimizes (see the module documentation).
+    pub residual: f64,
 }
 
 /// One fitted parameter.
