@@ -19,7 +19,12 @@ pub struct FitArgs {
     /// A free parameter: component[I].KEY, component[I].slopes.rms, or a bare KEY tied
     /// across every component that has it; optionally =LO:HI bounds (default: the key's
     /// valid range). Repeat for more.
-    #[arg(long = "free", value_name = "PATH[=LO:HI]", required = true, allow_hyphen_values = true)]
+    #[arg(
+        long = "free",
+        value_name = "PATH[=LO:HI]",
+        required = true,
+        allow_hyphen_values = true
+    )]
     pub free: Vec<String>,
     /// Where to write the fitted model (the model file with the fitted values, comments kept).
     #[arg(short = 'o', long = "output", value_name = "FITTED.toml")]
@@ -136,8 +141,17 @@ pub fn summary(problem: &ScanFit, r: &FitReport) -> String {
         r.iterations,
         r.evaluations
     );
-    let width = r.parameters.iter().map(|p| p.path.len()).max().unwrap_or(0).max(9);
-    s += &format!("  {:width$}  {:>14}  {:>12}  {:>12}\n", "parameter", "value", "stderr", "start");
+    let width = r
+        .parameters
+        .iter()
+        .map(|p| p.path.len())
+        .max()
+        .unwrap_or(0)
+        .max(9);
+    s += &format!(
+        "  {:width$}  {:>14}  {:>12}  {:>12}\n",
+        "parameter", "value", "stderr", "start"
+    );
     for p in &r.parameters {
         let se = match (p.stderr, p.at_bound) {
             (_, true) => "at bound".to_string(),

@@ -92,14 +92,18 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
         root.fill(&WHITE).map_err(plot_err)?;
         let panels = root.split_evenly((quantities.len() + 1, 1));
         for (area, &q) in panels.iter().zip(&quantities) {
-            let points: Vec<&Comparison> =
-                comparisons.iter().filter(|c| c.quantity == q).collect();
+            let points: Vec<&Comparison> = comparisons.iter().filter(|c| c.quantity == q).collect();
             let line = curve(q, &points, &model, (xmin, xmax));
             let bars: Vec<(f64, f64, f64, f64)> = points
                 .iter()
                 .map(|c| {
                     let e = c.err.unwrap_or(0.0);
-                    (c.row.signed_theta_s(), c.measured - e, c.measured, c.measured + e)
+                    (
+                        c.row.signed_theta_s(),
+                        c.measured - e,
+                        c.measured,
+                        c.measured + e,
+                    )
                 })
                 .collect();
             let ys = bars
@@ -108,9 +112,8 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
                 .chain(line.iter().map(|p| p.1));
             if q == Quantity::Brdf {
                 let positive = ys.filter(|y| *y > 0.0);
-                let (lo, hi) = positive.fold((f64::INFINITY, 0.0f64), |(a, b), y| {
-                    (a.min(y), b.max(y))
-                });
+                let (lo, hi) =
+                    positive.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
                 let (lo, hi) = (lo / 1.5, hi * 1.5);
                 let mut chart = ChartBuilder::on(area)
                     .margin(8)
@@ -130,7 +133,10 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
                     }))
                     .map_err(plot_err)?;
                 chart
-                    .draw_series(bars.iter().map(|b| Circle::new((b.0, b.2), 2, DATA.filled())))
+                    .draw_series(
+                        bars.iter()
+                            .map(|b| Circle::new((b.0, b.2), 2, DATA.filled())),
+                    )
                     .map_err(plot_err)?
                     .label("data")
                     .legend(|(x, y)| Circle::new((x + 8, y), 3, DATA.filled()));
@@ -171,7 +177,10 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
                     )
                     .map_err(plot_err)?;
                 chart
-                    .draw_series(bars.iter().map(|b| Circle::new((b.0, b.2), 2, DATA.filled())))
+                    .draw_series(
+                        bars.iter()
+                            .map(|b| Circle::new((b.0, b.2), 2, DATA.filled())),
+                    )
                     .map_err(plot_err)?;
                 chart
                     .draw_series(LineSeries::new(line, MODEL.stroke_width(2)))
@@ -205,10 +214,9 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
             let color = PALETTE[k % PALETTE.len()];
             chart
                 .draw_series(
-                    comparisons
-                        .iter()
-                        .filter(|c| c.quantity == q)
-                        .map(|c| Circle::new((c.row.signed_theta_s(), c.residual), 2, color.filled())),
+                    comparisons.iter().filter(|c| c.quantity == q).map(|c| {
+                        Circle::new((c.row.signed_theta_s(), c.residual), 2, color.filled())
+                    }),
                 )
                 .map_err(plot_err)?
                 .label(q.column())

@@ -35,9 +35,9 @@ pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath};
 
 use crate::config::{self, ConfigError};
 use crate::data::{GeometryRow, MeasuredData, Quantity};
-use crate::polar::Polarization;
 use crate::geometry::Geometry;
 use crate::model::{Estimate, Model};
+use crate::polar::Polarization;
 use crate::polar::{PolarizationParameters, Stokes};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
