@@ -303,7 +303,12 @@ seed = 1
     let start = MC_TRUTH
         .replace("g = 0.3", "g = 0.0")
         .replace("reflectance = 0.3", "reflectance = 0.1");
-    let data = synthetic(MC_TRUTH, &scan(-80.0, 80.0, 5.0), 11);
+    // The data come from another, ten times longer realization, so that the Monte Carlo
+    // error of the fitted model does not cancel against that of the data.
+    let reference = MC_TRUTH
+        .replace("samples = 2000", "samples = 20000")
+        .replace("seed = 1", "seed = 99");
+    let data = synthetic(&reference, &scan(-80.0, 80.0, 5.0), 11);
     let report = run(
         &start,
         &data,

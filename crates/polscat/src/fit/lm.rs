@@ -86,6 +86,7 @@ pub struct LevenbergMarquardt {
     ftol: f64,
     xtol: f64,
     gtol: f64,
+    difference_step: f64,
 }
 
 impl Default for LevenbergMarquardt {
@@ -95,6 +96,7 @@ impl Default for LevenbergMarquardt {
             ftol: 1e-10,
             xtol: 1e-10,
             gtol: 1e-12,
+            difference_step: 1.5e-8,
         }
     }
 }
@@ -110,6 +112,19 @@ impl LevenbergMarquardt {
     pub fn with_max_iterations(mut self, n: usize) -> Self {
         self.max_iterations = n.max(1);
         self
+    }
+
+    /// Sets the relative step of the forward-difference Jacobian (default 1.5e-8 ≈ √ε; a
+    /// larger step suits objectives that are smooth only on larger scales, such as Monte
+    /// Carlo estimates with fixed random numbers).
+    pub fn with_difference_step(mut self, step: f64) -> Self {
+        self.difference_step = step;
+        self
+    }
+
+    /// The relative step of the forward-difference Jacobian.
+    pub fn difference_step(&self) -> f64 {
+        self.difference_step
     }
 
     /// Sets the relative χ²-decrease tolerance.
@@ -143,7 +158,7 @@ impl LevenbergMarquardt {
         let mut r = problem.residuals(&x)?;
         let mut chi2 = r.norm_squared();
         let mut evaluations = 1;
-        let mut j = jacobian(problem, &x, &r, upper)?;
+        let mut j = jacobian(problem, &x, &r, upper, self.difference_step)?;
         evaluations += n;
         let mut lambda = -1.0;
         let mut nu = 2.0;
@@ -227,7 +242,7 @@ impl LevenbergMarquardt {
             x = trial;
             r = r_trial;
             chi2 = chi2_trial;
-            j = jacobian(problem, &x, &r, upper)?;
+            j = jacobian(problem, &x, &r, upper, self.difference_step)?;
             evaluations += n;
             observe(&Progress {
                 iteration: iterations,
@@ -253,20 +268,21 @@ impl LevenbergMarquardt {
     }
 }
 
-/// The forward-difference Jacobian at `x` (residuals `r` there), stepping inwards at an
-/// upper bound. Columns are evaluated in parallel.
+/// The forward-difference Jacobian at `x` (residuals `r` there) with relative step `step`,
+/// stepping inwards at an upper bound. Columns are evaluated in parallel.
 fn jacobian<P: LeastSquares>(
     problem: &P,
     x: &[f64],
     r: &DVector<f64>,
     upper: &[f64],
+    step: f64,
 ) -> Result<DMatrix<f64>, P::Error> {
     let n = x.len();
     let columns: Result<Vec<DVector<f64>>, P::Error> = (0..n)
         .into_par_iter()
         .map(|i| {
-            // √ε relative step, with an absolute floor for parameters near zero.
-            let mut h = 1.5e-8 * x[i].abs().max(1e-4);
+            // A relative step, with an absolute floor for parameters near zero.
+            let mut h = step * x[i].abs().max(1e-4);
             if x[i] + h > upper[i] {
                 h = -h;
             }

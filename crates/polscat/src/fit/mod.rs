@@ -26,6 +26,24 @@
 //!
 //! Standard errors come from the covariance `(JᵀJ)⁻¹ · χ²/dof` at the minimum; a
 //! parameter held at a bound is reported as such and kept fixed in the covariance.
+//!
+//! # Examples
+//! ```
+//! use polscat::data::parse_measured;
+//! use polscat::fit::{fit, LevenbergMarquardt, ScanFit};
+//! use polscat::Polarization;
+//! // A Lambertian reflector of reflectance 0.3 (brdf 0.3/π), measured to 1%.
+//! let data = parse_measured(
+//!     "theta_i,theta_s,phi_s,brdf,brdf_err\n\
+//!      30,0,0,0.0955,0.001\n30,20,0,0.0954,0.001\n30,-40,0,0.0956,0.001\n",
+//!     "white.csv", Polarization::Unpolarized).unwrap();
+//! let model = "[[component]]\ntype = \"lambertian\"\nreflectance = 0.5  # a guess\n";
+//! let problem = ScanFit::new(model, "white.toml", &data, &["reflectance".parse().unwrap()]).unwrap();
+//! let report = fit(&problem, &LevenbergMarquardt::new(), |_| {}).unwrap();
+//! let rho = &report.parameters[0];
+//! assert!((rho.value - 0.3).abs() < 2.0 * rho.stderr.unwrap());
+//! assert!(problem.fitted_text(&report.values()).unwrap().contains("# a guess"));
+//! ```
 
 mod lm;
 mod params;
@@ -205,6 +223,8 @@ impl ScanFit {
         data: &MeasuredData,
         free: &[FreeSpec],
     ) -> Result<Self, FitError> {
+        // Validate first, for the messages of a model file (with line numbers).
+        config::parse_model(model_text, model_origin)?;
         let table: toml::Table =
             model_text
                 .parse()
@@ -212,7 +232,6 @@ impl ScanFit {
                     origin: model_origin.to_string(),
                     message: e.message().to_string(),
                 })?;
-        config::model_from_table(&table, model_origin)?;
         if free.is_empty() {
             return Err(FitError::NothingFree);
         }
@@ -545,6 +564,9 @@ impl FitReport {
     }
 }
 
+/// The smallest relative difference step of the Jacobian for Monte Carlo models.
+pub const MONTE_CARLO_DIFFERENCE_STEP: f64 = 1e-5;
+
 /// Runs `solver` on `problem` and computes the report. `observe` sees each iteration.
 ///
 /// # Errors
@@ -557,6 +579,16 @@ pub fn fit(
 ) -> Result<FitReport, FitError> {
     let lower: Vec<f64> = problem.params.iter().map(|p| p.lower).collect();
     let upper: Vec<f64> = problem.params.iter().map(|p| p.upper).collect();
+    // With fixed random numbers a Monte Carlo estimate is smooth in the parameters, but a
+    // sample may still cross a discrete boundary (total internal reflection, the horizon)
+    // under a tiny change; a difference step of 1e-5 averages over such kinks.
+    let solver = if problem.is_monte_carlo()? {
+        solver
+            .clone()
+            .with_difference_step(solver.difference_step().max(MONTE_CARLO_DIFFERENCE_STEP))
+    } else {
+        solver.clone()
+    };
     let min = solver.minimize(problem, &problem.start(), &lower, &upper, observe)?;
     if !min.termination.converged() {
         return Err(FitError::NotConverged {
