@@ -148,8 +148,9 @@ pub fn summary(problem: &ScanFit, r: &FitReport) -> String {
         .max()
         .unwrap_or(0)
         .max(9);
+    let mc_header = if r.monte_carlo { "  stderr (MC)" } else { "" };
     s += &format!(
-        "  {:width$}  {:>14}  {:>12}  {:>12}\n",
+        "  {:width$}  {:>14}  {:>12}{mc_header}  {:>12}\n",
         "parameter", "value", "stderr", "start"
     );
     for p in &r.parameters {
@@ -158,8 +159,13 @@ pub fn summary(problem: &ScanFit, r: &FitReport) -> String {
             (Some(e), _) => sig(e, 3),
             (None, _) => "-".into(),
         };
+        let mc = match p.stderr_monte_carlo {
+            Some(e) if r.monte_carlo => format!("  {:>11}", sig(e, 3)),
+            None if r.monte_carlo => format!("  {:>11}", "-"),
+            _ => String::new(),
+        };
         s += &format!(
-            "  {:width$}  {:>14}  {:>12}  {:>12}\n",
+            "  {:width$}  {:>14}  {:>12}{mc}  {:>12}\n",
             p.path,
             sig(p.value, 8),
             se,
