@@ -164,14 +164,13 @@ fn a_parameter_whose_optimum_lies_beyond_its_bound_is_pinned_there_and_reported(
     let data = synthetic(TRUTH, &scan(-85.0, 85.0, 2.0), 3);
     let report = run(TRUTH, &data, &["component[1].g=0:0.3", "slopes.rms"]).unwrap();
     let g = &report.parameters[0];
-    assert!(g.at_bound && g.value == 0.3 && g.stderr.is_none(), "{g:?}");
-    assert!(report.correlation[0].iter().all(Option::is_none));
+    assert!(g.at_bound && g.value == 0.3 && g.stderr.is_some(), "{g:?}");
     let rms = &report.parameters[1];
     assert!(!rms.at_bound && rms.stderr.is_some());
     assert!(report
         .notes
         .iter()
-        .any(|n| n.contains("component[1].g stopped at its bound")));
+        .any(|n| n.contains("component[1].g stopped at its bound 0.3")));
     // The true g fits far better: the bound costs χ².
     let free = run(TRUTH, &data, &["component[1].g", "slopes.rms"]).unwrap();
     assert!(free.chi2 < report.chi2 - 100.0);

@@ -25,7 +25,8 @@
 //! ([`FittedParameter::stderr_monte_carlo`]).
 //!
 //! Standard errors come from the covariance `(JᵀJ)⁻¹ · χ²/dof` at the minimum; a
-//! parameter held at a bound is reported as such and kept fixed in the covariance.
+//! parameter that stops on a bound is flagged (`at_bound`), its standard error then being
+//! the curvature of χ² there rather than a symmetric interval.
 //!
 //! # Examples
 //! ```
@@ -505,7 +506,9 @@ pub struct FittedParameter {
     pub path: String,
     /// The fitted value.
     pub value: f64,
-    /// Its standard error from `(JᵀJ)⁻¹ · χ²/dof`; `None` when held at a bound.
+    /// Its standard error from `(JᵀJ)⁻¹ · χ²/dof` (for a parameter on a bound, the
+    /// curvature there); `None` only when it is on a bound and had to be held fixed to make
+    /// the covariance regular.
     pub stderr: Option<f64>,
     /// The part of its error due to the Monte Carlo noise of the fixed random numbers
     /// (add in quadrature to `stderr`); 0 for closed-form models.
@@ -529,8 +532,8 @@ pub struct FitReport {
     pub data: String,
     /// The fitted parameters, in the order given.
     pub parameters: Vec<FittedParameter>,
-    /// Correlation matrix of the parameters (row-major; `None` where a parameter is held
-    /// at a bound).
+    /// Correlation matrix of the parameters (row-major; `None` for a parameter without a
+    /// standard error).
     pub correlation: Vec<Vec<Option<f64>>>,
     /// `χ² = Σ r²` at the minimum.
     pub chi2: f64,
@@ -607,27 +610,41 @@ pub fn fit(
     let dof = problem.residual_count - n;
     let reduced = min.chi2 / dof as f64;
 
-    // Covariance of the interior parameters, those at a bound held fixed.
-    let ji = DMatrix::from_fn(min.jacobian.nrows(), interior.len(), |r, c| {
-        min.jacobian[(r, interior[c])]
-    });
+    // The covariance of all free parameters, as is usual with bounds; a parameter on a bound
+    // gets the curvature of χ² there. Only when that is singular because of parameters on
+    // their bounds (a weight pinned at 0 takes its component's other parameters with it)
+    // are those held fixed and the rest's covariance taken alone.
     let (_, model_err) = problem.residuals_with_model_error(&min.x)?;
     let monte_carlo = model_err.iter().any(|&m| m > 0.0);
+    let all: Vec<usize> = (0..n).collect();
+    let columns = |set: &[usize]| {
+        DMatrix::from_fn(min.jacobian.nrows(), set.len(), |r, c| {
+            min.jacobian[(r, set[c])]
+        })
+    };
+    let (set, inv) = match covariance_unscaled(&columns(&all), &all, &problem.params) {
+        Ok(inv) => (all, inv),
+        Err(full) => {
+            if interior.is_empty() || interior.len() == n {
+                return Err(full);
+            }
+            let inv = covariance_unscaled(&columns(&interior), &interior, &problem.params)?;
+            (interior, inv)
+        }
+    };
+    let j = columns(&set);
+    // Error of the fitted values due to the Monte Carlo noise of the model's prediction:
+    // δx = −(JᵀJ)⁻¹ Jᵀ δr, with δr of standard deviations `model_err`, independent.
+    let jm = DMatrix::from_fn(j.nrows(), j.ncols(), |r, c| j[(r, c)] * model_err[r]);
+    let mc = &inv * (jm.transpose() * &jm) * &inv;
     let mut stderr = vec![None; n];
     let mut stderr_mc = vec![None; n];
     let mut correlation = vec![vec![None; n]; n];
-    if !interior.is_empty() {
-        let inv = covariance_unscaled(&ji, &interior, &problem.params)?;
-        // Error of the fitted values due to the Monte Carlo noise of the model's prediction:
-        // δx = −(JᵀJ)⁻¹ Jᵀ δr, with δr of standard deviations `model_err`, independent.
-        let jm = DMatrix::from_fn(ji.nrows(), ji.ncols(), |r, c| ji[(r, c)] * model_err[r]);
-        let mc = &inv * (jm.transpose() * &jm) * &inv;
-        for (a, &i) in interior.iter().enumerate() {
-            stderr[i] = Some((inv[(a, a)] * reduced).sqrt());
-            stderr_mc[i] = Some(mc[(a, a)].max(0.0).sqrt());
-            for (b, &k) in interior.iter().enumerate() {
-                correlation[i][k] = Some(inv[(a, b)] / (inv[(a, a)] * inv[(b, b)]).sqrt());
-            }
+    for (a, &i) in set.iter().enumerate() {
+        stderr[i] = Some((inv[(a, a)] * reduced).sqrt());
+        stderr_mc[i] = Some(mc[(a, a)].max(0.0).sqrt());
+        for (b, &k) in set.iter().enumerate() {
+            correlation[i][k] = Some(inv[(a, b)] / (inv[(a, a)] * inv[(b, b)]).sqrt());
         }
     }
 
@@ -642,9 +659,14 @@ pub fn fit(
     }
     let mut notes = problem.notes.clone();
     for (i, p) in problem.params.iter().enumerate() {
-        if at_bound[i] {
+        if at_bound[i] && stderr[i].is_some() {
             notes.push(format!(
-                "{} stopped at its bound {}; it is held fixed there in the covariance, and has no standard error",
+                "{} stopped at its bound {}: its stderr is the curvature of χ² there, not a symmetric confidence interval",
+                p.path, min.x[i]
+            ));
+        } else if at_bound[i] {
+            notes.push(format!(
+                "{} stopped at its bound {}; the others are otherwise degenerate with it, so it is held fixed in the covariance and has no stderr",
                 p.path, min.x[i]
             ));
         }
