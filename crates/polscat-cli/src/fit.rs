@@ -32,7 +32,7 @@ pub struct FitArgs {
     /// Where to write the report (JSON): values, standard errors, correlations, χ², AIC/BIC.
     #[arg(long, value_name = "REPORT.json")]
     pub report: Option<PathBuf>,
-    /// Incident polarization of rows without a `polarization` column (default 45).
+    /// Incident polarization of rows without a `polarization` column.
     #[arg(long, allow_hyphen_values = true, default_value = "45")]
     pub polarization: String,
     /// Draw the data, the fitted curves and the residuals to an SVG file.

@@ -34,15 +34,15 @@ fn label(q: Quantity) -> String {
     }
 }
 
-/// The fitted model's curve of `q`: on a dense grid of the scan when every point lies in
-/// the plane of incidence at one incidence angle with one incident polarization, else at
-/// the measured geometries.
+/// The fitted model of `q`: a curve on a dense grid of the scan when every point lies in
+/// the plane of incidence at one incidence angle with one incident polarization (`true`),
+/// else its values at the measured geometries, to be drawn as markers (`false`).
 fn curve(
     q: Quantity,
     points: &[&Comparison],
     model: &polscat::Model,
     x_range: (f64, f64),
-) -> Vec<(f64, f64)> {
+) -> (Vec<(f64, f64)>, bool) {
     let first = points[0];
     let in_plane = |c: &Comparison| c.row.geometry.phi_s.sin().abs() < 1e-9;
     let one_scan = points.iter().all(|c| {
@@ -52,20 +52,20 @@ fn curve(
     if one_scan {
         let (lo, hi) = x_range;
         let n = 400;
-        (0..=n)
+        let line = (0..=n)
             .filter_map(|k| {
                 let t = lo + (hi - lo) * k as f64 / n as f64;
                 let row = GeometryRow::from_degrees(first.row.theta_i, t, 0.0).ok()?;
                 Some((t, model_quantity(q, &model.mueller(&row.geometry), &s_in)))
             })
-            .collect()
+            .collect();
+        (line, true)
     } else {
-        let mut v: Vec<(f64, f64)> = points
+        let v = points
             .iter()
             .map(|c| (c.row.signed_theta_s(), c.model))
             .collect();
-        v.sort_by(|a, b| a.0.total_cmp(&b.0));
-        v
+        (v, false)
     }
 }
 
@@ -93,7 +93,7 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
         let panels = root.split_evenly((quantities.len() + 1, 1));
         for (area, &q) in panels.iter().zip(&quantities) {
             let points: Vec<&Comparison> = comparisons.iter().filter(|c| c.quantity == q).collect();
-            let line = curve(q, &points, &model, (xmin, xmax));
+            let (line, is_line) = curve(q, &points, &model, (xmin, xmax));
             let bars: Vec<(f64, f64, f64, f64)> = points
                 .iter()
                 .map(|c| {
@@ -140,8 +140,12 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
                     .map_err(plot_err)?
                     .label("data")
                     .legend(|(x, y)| Circle::new((x + 8, y), 3, DATA.filled()));
-                chart
-                    .draw_series(LineSeries::new(line, MODEL.stroke_width(2)))
+                let fitted = if is_line {
+                    chart.draw_series(LineSeries::new(line, MODEL.stroke_width(2)))
+                } else {
+                    chart.draw_series(line.iter().map(|&p| Cross::new(p, 3, MODEL)))
+                };
+                fitted
                     .map_err(plot_err)?
                     .label("fit")
                     .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], MODEL));
@@ -182,9 +186,12 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
                             .map(|b| Circle::new((b.0, b.2), 2, DATA.filled())),
                     )
                     .map_err(plot_err)?;
-                chart
-                    .draw_series(LineSeries::new(line, MODEL.stroke_width(2)))
-                    .map_err(plot_err)?;
+                if is_line {
+                    chart.draw_series(LineSeries::new(line, MODEL.stroke_width(2)))
+                } else {
+                    chart.draw_series(line.iter().map(|&p| Cross::new(p, 3, MODEL)))
+                }
+                .map_err(plot_err)?;
             }
         }
 

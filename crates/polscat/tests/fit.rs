@@ -331,3 +331,32 @@ seed = 1
         assert!(p.stderr_monte_carlo.unwrap() > 0.0);
     }
 }
+
+#[test]
+fn eta_is_compared_as_an_axis_so_a_half_turn_changes_nothing() {
+    let data = synthetic(TRUTH, &scan(-85.0, 85.0, 5.0), 8);
+    let mut turned = data.clone();
+    for p in &mut turned.points {
+        for o in &mut p.observations {
+            if o.quantity == polscat::data::Quantity::Eta {
+                o.value += if o.value < 0.0 { 180.0 } else { -180.0 };
+            }
+        }
+    }
+    let free = ["g", "component[1].weight"];
+    let a = run(TRUTH, &data, &free).unwrap();
+    let b = run(TRUTH, &turned, &free).unwrap();
+    assert!(
+        (a.chi2 - b.chi2).abs() < 1e-9 * a.chi2,
+        "{} vs {}",
+        a.chi2,
+        b.chi2
+    );
+    // The same minimum, to far within the standard errors (the solver's tolerance).
+    for (p, q) in a.parameters.iter().zip(&b.parameters) {
+        assert!(
+            (p.value - q.value).abs() < 1e-3 * p.stderr.unwrap(),
+            "{p:?} {q:?}"
+        );
+    }
+}
