@@ -1,3 +1,3 @@
-//! Helpers shared by the integration tests.
+//! Support code shared by the integration tests.
 
 pub mod synthetic;
