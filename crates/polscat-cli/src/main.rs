@@ -1,6 +1,7 @@
 //! `polscat`: the command line over the polscat library (CONTRACT.md).
 
 mod eval;
+mod integrate;
 mod models;
 mod output;
 
@@ -19,6 +20,8 @@ struct Cli {
 enum Command {
     /// Evaluate a model's Mueller-matrix BRDF (or BTDF) on a scan or a list of geometries.
     Eval(eval::EvalArgs),
+    /// Directional–hemispherical reflectance (or transmittance) with an error estimate.
+    Integrate(integrate::IntegrateArgs),
     /// List every component type with its parameters, units, defaults and ranges.
     Models(models::ModelsArgs),
 }
@@ -28,6 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
         Command::Models(a) => models::run(a),
+        Command::Integrate(a) => integrate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -24,6 +24,7 @@
 pub mod config;
 pub mod data;
 pub mod geometry;
+pub mod integrate;
 pub mod model;
 pub mod phase;
 pub mod polar;

@@ -32,6 +32,11 @@ impl MaxwellBeard {
         }
     }
 
+    /// The facet part (THEORY.md Sec. 7), before shadowing.
+    pub fn facet(&self) -> &Facet {
+        &self.facet
+    }
+
     /// The shadowing/obscuration factor `S(θn, β)`.
     #[inline]
     pub fn shadow(&self, theta_n: f64, beta: f64) -> f64 {

@@ -1,0 +1,77 @@
+//! `polscat integrate`: directional–hemispherical reflectance (or transmittance) of a model.
+
+use crate::eval::{parse_number, parse_scan};
+use crate::output::{write_table, Format};
+use anyhow::{bail, Context};
+use polscat::integrate::{hemispherical, Options};
+use polscat::{load_model, Polarization};
+use std::path::PathBuf;
+
+/// Arguments of `polscat integrate`.
+#[derive(clap::Args, Debug)]
+pub struct IntegrateArgs {
+    /// Model file (TOML).
+    pub model: PathBuf,
+    /// Angle of incidence θi in degrees, in [0, 90); or START:STOP:STEP for one row per
+    /// angle.
+    #[arg(long, allow_hyphen_values = true)]
+    pub incidence: String,
+    /// Incident polarization (s, p, 45, -45, R, L, unpolarized, or I,Q,U,V).
+    #[arg(long, allow_hyphen_values = true, default_value = "unpolarized")]
+    pub polarization: String,
+    /// Target relative error of I.
+    #[arg(long, default_value = "1e-10")]
+    pub rel_tol: String,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: Format,
+}
+
+/// The incidence angles of `--incidence`: one number, or a `START:STOP:STEP` list.
+fn incidences(text: &str) -> anyhow::Result<Vec<f64>> {
+    let angles = if text.contains(':') {
+        parse_scan(text).map_err(|e| anyhow::anyhow!("--incidence: {e}"))?
+    } else {
+        vec![parse_number("--incidence", text)?]
+    };
+    for &t in &angles {
+        if !(0.0..90.0).contains(&t) {
+            bail!("--incidence: {t}° is outside [0°, 90°)");
+        }
+    }
+    Ok(angles)
+}
+
+pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
+    let pol: Polarization = a
+        .polarization
+        .parse()
+        .map_err(|e| anyhow::anyhow!("--polarization: {e}"))?;
+    let rel_tol = parse_number("--rel-tol", &a.rel_tol)?;
+    if rel_tol <= 0.0 {
+        bail!("--rel-tol: must be positive, got {rel_tol}");
+    }
+    let angles = incidences(&a.incidence)?;
+    let model = load_model(&a.model)?;
+    let s_in = pol.stokes();
+    let options = Options {
+        rel_tol,
+        ..Options::default()
+    };
+    let results = angles
+        .iter()
+        .map(|&t| {
+            hemispherical(&model, t.to_radians(), &s_in, &options)
+                .with_context(|| format!("integrating at θi = {t}°"))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let columns: Vec<String> = ["theta_i", "I", "Q", "U", "V", "error"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    write_table(&columns, results.len(), a.format, |i, v| {
+        v.push(angles[i]);
+        v.extend(results[i].stokes.iter());
+        v.push(results[i].error);
+    })
+}

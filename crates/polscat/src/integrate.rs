@@ -1,0 +1,520 @@
+//! Energy budgets: the directional–hemispherical reflectance (or transmittance) of a model.
+//!
+//! For unit incident Stokes irradiance `S_i` from the direction `θi`, the power scattered
+//! into the hemisphere of the model's mode is
+//!
+//! ```text
+//! S_hem = ∫ F(θi; θs, φs) S_i cos θs dΩs = ∫₀^{π/2} sin θs cos θs ∫_{−π}^{π} F S_i dφs dθs
+//! ```
+//!
+//! (THEORY.md Sec. 1: `F` maps incident Stokes irradiance to scattered Stokes radiance).
+//! `I` of `S_hem` is the directional–hemispherical reflectance (transmittance in
+//! transmission mode); `Q, U, V` are the integrals of the scattered Stokes components, each
+//! in the s/p basis of its own direction.
+//!
+//! The integral is a nested, globally adaptive Gauss–Kronrod (7/15-point) quadrature: over
+//! `φs` at every `θs` node, and over `θs`. Facet components have narrow peaks for narrow
+//! slope distributions (the specular direction in reflection, Snell's refraction direction
+//! in transmission, THEORY.md Secs. 7–8), which a blind quadrature can step over; the
+//! integrator puts break points at each peak and on a ladder of widths scaled by the slope
+//! `rms` on both sides of it, so that every peak is sampled from the first pass on.
+//!
+//! The error estimate is that of `I`: the Gauss–Kronrod difference of every panel, the
+//! inner integrals' own estimates carried through the outer rule, and, for Monte Carlo
+//! components, their standard errors, summed linearly (a bound that holds whether or not
+//! the estimates at different geometries are correlated). Subdivision stops once the
+//! quadrature part is below the tolerance or below the carried Monte Carlo part, which no
+//! subdivision can reduce.
+
+use crate::geometry::{Geometry, Mode};
+use crate::model::{Component, Model};
+use crate::polar::Stokes;
+use rayon::prelude::*;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Tolerances and limits of [`hemispherical`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// Target relative error of `I`.
+    pub rel_tol: f64,
+    /// Target absolute error of `I`.
+    pub abs_tol: f64,
+    /// Most panels of the outer (`θs`) quadrature, and of each inner (`φs`) one.
+    pub max_panels: usize,
+}
+
+impl Default for Options {
+    /// `rel_tol = 1e-10`, `abs_tol = 1e-12`, `max_panels = 400`.
+    fn default() -> Self {
+        Options {
+            rel_tol: 1e-10,
+            abs_tol: 1e-12,
+            max_panels: 400,
+        }
+    }
+}
+
+/// The hemispherically integrated Stokes vector and its error estimate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hemispherical {
+    /// `∫ F S_i cos θs dΩs` for the given incident Stokes vector (dimensionless: scattered
+    /// power per unit incident power for `I_i = 1`).
+    pub stokes: Stokes,
+    /// Estimated absolute error of `stokes[0]` (quadrature plus Monte Carlo).
+    pub error: f64,
+    /// Model evaluations used.
+    pub evaluations: usize,
+}
+
+/// The error of [`hemispherical`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IntegrateError {
+    /// θi outside [0, π/2).
+    #[error("incidence angle {0}° is outside [0°, 90°)")]
+    Incidence(f64),
+    /// A tolerance that is negative or not finite, or no panel allowed.
+    #[error("invalid integration options: {0}")]
+    Options(String),
+}
+
+/// The directional–hemispherical reflectance (reflection mode) or transmittance
+/// (transmission mode) of `model` for light of Stokes vector `s_in` incident at `theta_i`
+/// (radians): `∫ F S_i cos θs dΩs` over the hemisphere of the mode, with an error estimate
+/// of its `I`. Works on any model through [`Model::estimate`], Monte Carlo components
+/// included.
+///
+/// # Examples
+/// ```
+/// use polscat::{integrate, parse_model, Stokes};
+/// let white = parse_model("[[component]]\ntype = \"lambertian\"\nreflectance = 0.8\n", "l.toml").unwrap();
+/// let r = integrate::hemispherical(&white, 0.5, &Stokes::new(1.0, 0.0, 0.0, 0.0),
+///                                  &integrate::Options::default()).unwrap();
+/// assert!((r.stokes[0] - 0.8).abs() < 1e-9);
+/// ```
+///
+/// # Errors
+/// [`IntegrateError`] for `θi ∉ [0, π/2)` or invalid options.
+pub fn hemispherical(
+    model: &Model,
+    theta_i: f64,
+    s_in: &Stokes,
+    options: &Options,
+) -> Result<Hemispherical, IntegrateError> {
+    if !(0.0..FRAC_PI_2).contains(&theta_i) {
+        return Err(IntegrateError::Incidence(theta_i.to_degrees()));
+    }
+    let ok = |x: f64| x.is_finite() && x >= 0.0;
+    if !ok(options.rel_tol) || !ok(options.abs_tol) || options.max_panels == 0 {
+        return Err(IntegrateError::Options(format!("{options:?}")));
+    }
+    let peaks = peaks(model, theta_i);
+    let theta_breaks = break_points(
+        0.0,
+        FRAC_PI_2,
+        peaks.iter().flat_map(|p| ladder(p.theta, p.width)),
+    );
+    let inner = |theta_s: f64| -> Sample {
+        let (sin, cos) = theta_s.sin_cos();
+        let weight = sin * cos;
+        if weight == 0.0 {
+            return Sample::zero(1);
+        }
+        // A peak at (θp, 0) has an azimuthal half-width of about w / sin θs.
+        let phi_breaks = break_points(
+            -PI,
+            PI,
+            std::iter::once(0.0).chain(peaks.iter().flat_map(|p| {
+                let w = p.width / sin.max(1e-3);
+                ladder(0.0, w)
+            })),
+        );
+        let f = |phi_s: f64| {
+            let e = model.estimate(&Geometry {
+                theta_i,
+                theta_s,
+                phi_s,
+            });
+            let s = e.value * s_in;
+            let se = e
+                .stderr
+                .row(0)
+                .iter()
+                .zip(s_in.iter())
+                .map(|(a, b)| (a * b).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            Sample {
+                value: s,
+                quad_err: 0.0,
+                carried_err: se,
+                evaluations: 1,
+            }
+        };
+        let r = adaptive(&f, &phi_breaks, options, false);
+        Sample {
+            value: r.value * weight,
+            quad_err: r.quad_err * weight,
+            carried_err: r.carried_err * weight,
+            evaluations: r.evaluations,
+        }
+    };
+    let r = adaptive(&inner, &theta_breaks, options, true);
+    Ok(Hemispherical {
+        stokes: r.value,
+        error: r.quad_err + r.carried_err,
+        evaluations: r.evaluations,
+    })
+}
+
+/// A narrow peak of the integrand: polar angle of its direction (at `φs = 0`) and an
+/// angular width (radians).
+#[derive(Clone, Copy, Debug)]
+struct Peak {
+    theta: f64,
+    width: f64,
+}
+
+/// Slope distributions wider than this have no peak that needs break points.
+const BROAD_RMS: f64 = 0.5;
+
+/// The peaks of the facet components: specular reflection at `θs = θi` (scattered angles
+/// spread by about twice the facet tilt) or Snell refraction at `sin θt = sin θi / n`.
+fn peaks(model: &Model, theta_i: f64) -> Vec<Peak> {
+    let mut out = Vec::new();
+    for w in model.components() {
+        let facet = match &w.component {
+            Component::Facet(f) => f,
+            Component::MaxwellBeard(m) => m.facet(),
+            _ => continue,
+        };
+        let rms = facet.slopes().rms();
+        if rms >= BROAD_RMS {
+            continue;
+        }
+        let peak = match model.mode() {
+            Mode::Reflection => Peak {
+                theta: theta_i,
+                width: 2.0 * rms,
+            },
+            Mode::Transmission => Peak {
+                theta: (theta_i.sin() / facet.index().re).min(1.0).asin(),
+                width: rms,
+            },
+        };
+        out.push(peak);
+    }
+    out
+}
+
+/// Break points at `center` and `center ± width·2^k`, `k = −2 … 3`.
+fn ladder(center: f64, width: f64) -> impl Iterator<Item = f64> {
+    std::iter::once(center).chain((-2..=3).flat_map(move |k| {
+        let d = width * 2f64.powi(k);
+        [center - d, center + d]
+    }))
+}
+
+/// The sorted, de-duplicated break points inside `[a, b]`, with `a` and `b`.
+fn break_points(a: f64, b: f64, inner: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = std::iter::once(a)
+        .chain(std::iter::once(b))
+        .chain(inner.filter(|x| *x > a && *x < b))
+        .collect();
+    v.sort_by(|x, y| x.total_cmp(y));
+    // Panels narrower than this carry no information and only cost evaluations.
+    let min_gap = (b - a) * 1e-9;
+    v.dedup_by(|x, y| (*x - *y).abs() < min_gap);
+    v
+}
+
+/// One evaluation of an integrand, or the integral over one panel.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    value: Stokes,
+    /// Quadrature error (of I) that subdividing can reduce.
+    quad_err: f64,
+    /// Error (of I) carried from below: inner quadratures and Monte Carlo.
+    carried_err: f64,
+    evaluations: usize,
+}
+
+impl Sample {
+    fn zero(evaluations: usize) -> Self {
+        Sample {
+            value: Stokes::zeros(),
+            quad_err: 0.0,
+            carried_err: 0.0,
+            evaluations,
+        }
+    }
+}
+
+/// Kronrod 15-point abscissae on [−1, 1] (non-negative half; the Gauss 7-point nodes are
+/// the odd-indexed ones and 0).
+const XGK: [f64; 8] = [
+    0.991_455_371_120_812_6,
+    0.949_107_912_342_758_5,
+    0.864_864_423_359_769_1,
+    0.741_531_185_599_394_4,
+    0.586_087_235_467_691_1,
+    0.405_845_151_377_397_2,
+    0.207_784_955_007_898_5,
+    0.0,
+];
+/// Kronrod 15-point weights, matching [`XGK`].
+const WGK: [f64; 8] = [
+    0.022_935_322_010_529_22,
+    0.063_092_092_629_978_55,
+    0.104_790_010_322_250_18,
+    0.140_653_259_715_525_92,
+    0.169_004_726_639_267_9,
+    0.190_350_578_064_785_4,
+    0.204_432_940_075_298_9,
+    0.209_482_141_084_727_83,
+];
+/// Gauss 7-point weights at `XGK[1], XGK[3], XGK[5], XGK[7]`.
+const WG: [f64; 4] = [
+    0.129_484_966_168_869_7,
+    0.279_705_391_489_276_7,
+    0.381_830_050_505_118_9,
+    0.417_959_183_673_469_4,
+];
+
+/// A panel of the adaptive quadrature, ordered by its reducible error.
+#[derive(Clone, Copy, Debug)]
+struct Panel {
+    a: f64,
+    b: f64,
+    result: Sample,
+}
+
+impl PartialEq for Panel {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Panel {}
+impl PartialOrd for Panel {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Panel {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.result.quad_err.total_cmp(&other.result.quad_err)
+    }
+}
+
+/// The 15 abscissae of the Kronrod rule on `[a, b]`, in the order the weights use.
+fn nodes(a: f64, b: f64) -> [f64; 15] {
+    let (c, h) = (0.5 * (a + b), 0.5 * (b - a));
+    let mut x = [c; 15];
+    for j in 0..7 {
+        x[2 * j] = c - h * XGK[j];
+        x[2 * j + 1] = c + h * XGK[j];
+    }
+    x
+}
+
+/// Gauss–Kronrod 7/15 on one panel.
+fn panel<F: Fn(f64) -> Sample + Sync>(f: &F, a: f64, b: f64, parallel: bool) -> Panel {
+    let x = nodes(a, b);
+    let samples: Vec<Sample> = if parallel {
+        x.par_iter().map(|&t| f(t)).collect()
+    } else {
+        x.iter().map(|&t| f(t)).collect()
+    };
+    let h = 0.5 * (b - a);
+    let mut kronrod = Stokes::zeros();
+    let mut gauss = Stokes::zeros();
+    let mut carried = 0.0;
+    let mut evaluations = 0;
+    for (i, s) in samples.iter().enumerate() {
+        // Node i is x[i] = c ∓ h XGK[i / 2] (the centre, i = 14, is a Gauss node too).
+        let j = i / 2;
+        kronrod += s.value * WGK[j];
+        carried += WGK[j] * (s.quad_err + s.carried_err);
+        if j % 2 == 1 {
+            gauss += s.value * WG[j / 2];
+        }
+        evaluations += s.evaluations;
+    }
+    Panel {
+        a,
+        b,
+        result: Sample {
+            value: kronrod * h,
+            quad_err: ((kronrod[0] - gauss[0]) * h).abs(),
+            carried_err: carried * h,
+            evaluations,
+        },
+    }
+}
+
+/// Globally adaptive Gauss–Kronrod over the panels between consecutive `breaks`: the panel
+/// with the largest error is halved until the total reducible error meets the tolerance
+/// (or is below the carried error, or `max_panels` is reached).
+fn adaptive<F: Fn(f64) -> Sample + Sync>(
+    f: &F,
+    breaks: &[f64],
+    options: &Options,
+    parallel: bool,
+) -> Sample {
+    let mut heap: BinaryHeap<Panel> = breaks
+        .windows(2)
+        .map(|w| panel(f, w[0], w[1], parallel))
+        .collect();
+    let total = |heap: &BinaryHeap<Panel>| {
+        heap.iter().fold(Sample::zero(0), |mut acc, p| {
+            acc.value += p.result.value;
+            acc.quad_err += p.result.quad_err;
+            acc.carried_err += p.result.carried_err;
+            acc.evaluations += p.result.evaluations;
+            acc
+        })
+    };
+    let mut evaluations = 0;
+    loop {
+        let t = total(&heap);
+        let tol = options.abs_tol.max(options.rel_tol * t.value[0].abs());
+        if t.quad_err <= tol.max(t.carried_err) || heap.len() >= options.max_panels {
+            return Sample {
+                evaluations: evaluations + t.evaluations,
+                ..t
+            };
+        }
+        let Some(worst) = heap.pop() else {
+            return t;
+        };
+        let mid = 0.5 * (worst.a + worst.b);
+        if mid <= worst.a || mid >= worst.b {
+            // The panel cannot be halved in floating point: keep it and stop.
+            heap.push(worst);
+            let t = total(&heap);
+            return Sample {
+                evaluations: evaluations + t.evaluations,
+                ..t
+            };
+        }
+        evaluations += worst.result.evaluations;
+        heap.push(panel(f, worst.a, mid, parallel));
+        heap.push(panel(f, mid, worst.b, parallel));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::parse_model;
+    use crate::polar::{fresnel_coefficients, Complex};
+
+    fn unpolarized() -> Stokes {
+        Stokes::new(1.0, 0.0, 0.0, 0.0)
+    }
+
+    fn fresnel_reflectance(theta_i: f64, n: f64) -> f64 {
+        let f = fresnel_coefficients(theta_i.cos(), Complex::new(n, 0.0));
+        0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr())
+    }
+
+    #[test]
+    fn gauss_kronrod_is_exact_for_polynomials_of_degree_22() {
+        let f = |x: f64| Sample {
+            value: Stokes::new(23.0 * x.powi(22), 0.0, 0.0, 0.0),
+            quad_err: 0.0,
+            carried_err: 0.0,
+            evaluations: 1,
+        };
+        let p = panel(&f, 0.0, 1.0, false);
+        assert!((p.result.value[0] - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn white_paint_reflects_all_but_the_specular_fresnel_reflectance() {
+        let model = parse_model(
+            "[[component]]\ntype = \"diffuse\"\nn = 1.5\nreflectance = 1.0\n",
+            "white.toml",
+        )
+        .unwrap();
+        for deg in [0.0, 20.0, 45.0, 60.0, 80.0] {
+            let ti = f64::to_radians(deg);
+            let r = hemispherical(&model, ti, &unpolarized(), &Options::default()).unwrap();
+            let expected = 1.0 - fresnel_reflectance(ti, 1.5);
+            assert!(
+                (r.stokes[0] - expected).abs() < 1e-9,
+                "θi = {deg}: {} vs {expected}",
+                r.stokes[0]
+            );
+            assert!(r.error < 1e-9, "θi = {deg}: error {}", r.error);
+        }
+    }
+
+    #[test]
+    fn lambertian_reflector_reflects_its_reflectance() {
+        let model = parse_model(
+            "[[component]]\ntype = \"lambertian\"\nreflectance = 0.37\n",
+            "l.toml",
+        )
+        .unwrap();
+        let r = hemispherical(
+            &model,
+            0.3,
+            &Stokes::new(1.0, 0.0, 1.0, 0.0),
+            &Options::default(),
+        )
+        .unwrap();
+        assert!((r.stokes[0] - 0.37).abs() < 1e-12);
+        assert!(r.stokes.fixed_rows::<3>(1).norm() < 1e-15);
+    }
+
+    fn facet(mode: &str, rms: f64) -> Model {
+        parse_model(
+            &format!(
+                "mode = \"{mode}\"\n[[component]]\ntype = \"facet\"\nn = 1.5\nslopes = {{ distribution = \"gaussian\", rms = {rms} }}\n"
+            ),
+            "facet.toml",
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn narrow_facets_reflect_and_transmit_the_fresnel_fractions() {
+        let (r_model, t_model) = (facet("reflection", 0.01), facet("transmission", 0.01));
+        for deg in [20.0, 45.0] {
+            let ti = f64::to_radians(deg);
+            let opts = Options::default();
+            let r = hemispherical(&r_model, ti, &unpolarized(), &opts).unwrap();
+            let t = hemispherical(&t_model, ti, &unpolarized(), &opts).unwrap();
+            let rf = fresnel_reflectance(ti, 1.5);
+            // Facets tilted by ~0.01 rad change R by O(rms²).
+            assert!(
+                (r.stokes[0] - rf).abs() < 1e-3 * rf,
+                "R {} vs {rf}",
+                r.stokes[0]
+            );
+            assert!(
+                (t.stokes[0] - (1.0 - rf)).abs() < 1e-3,
+                "T {} vs {}",
+                t.stokes[0],
+                1.0 - rf
+            );
+            let sum = r.stokes[0] + t.stokes[0];
+            assert!(
+                (sum - 1.0).abs() <= r.error + t.error + 1e-12,
+                "θi = {deg}: R + T = {sum}, errors {} {}",
+                r.error,
+                t.error
+            );
+            assert!(r.error + t.error < 1e-6);
+        }
+    }
+
+    #[test]
+    fn out_of_range_incidence_is_an_error() {
+        let m = facet("reflection", 0.1);
+        let e = hemispherical(&m, 2.0, &unpolarized(), &Options::default());
+        assert!(matches!(e, Err(IntegrateError::Incidence(_))));
+    }
+}
