@@ -4,6 +4,7 @@ mod eval;
 mod integrate;
 mod models;
 mod output;
+mod plot;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -22,6 +23,9 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Directional–hemispherical reflectance (or transmittance) with an error estimate.
     Integrate(integrate::IntegrateArgs),
+    /// Draw the paper's figure of an in-plane scan (brdf, dop, docp, eta) for model files,
+    /// with measured points, as SVG or PNG.
+    Plot(plot::PlotArgs),
     /// List every component type with its parameters, units, defaults and ranges.
     Models(models::ModelsArgs),
 }
@@ -32,6 +36,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Models(a) => models::run(a),
         Command::Integrate(a) => integrate::run(a),
+        Command::Plot(a) => plot::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
