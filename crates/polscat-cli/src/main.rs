@@ -4,6 +4,7 @@ mod eval;
 mod integrate;
 mod models;
 mod output;
+mod paper;
 mod plot;
 
 use clap::{Parser, Subcommand};
@@ -26,6 +27,8 @@ enum Command {
     /// Draw the paper's figure of an in-plane scan (brdf, dop, docp, eta) for model files,
     /// with measured points, as SVG or PNG.
     Plot(plot::PlotArgs),
+    /// Recompute the model curves of the source paper's figures (CSV and SVG).
+    Paper(paper::PaperArgs),
     /// List every component type with its parameters, units, defaults and ranges.
     Models(models::ModelsArgs),
 }
@@ -37,6 +40,7 @@ fn main() -> ExitCode {
         Command::Models(a) => models::run(a),
         Command::Integrate(a) => integrate::run(a),
         Command::Plot(a) => plot::run(a),
+        Command::Paper(a) => paper::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
