@@ -6,6 +6,7 @@ mod models;
 mod output;
 mod paper;
 mod plot;
+mod synth;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -29,6 +30,8 @@ enum Command {
     Plot(plot::PlotArgs),
     /// Recompute the model curves of the source paper's figures (CSV and SVG).
     Paper(paper::PaperArgs),
+    /// Make a synthetic measured data set (labelled as such) from a model, with noise.
+    Synth(synth::SynthArgs),
     /// List every component type with its parameters, units, defaults and ranges.
     Models(models::ModelsArgs),
 }
@@ -41,6 +44,7 @@ fn main() -> ExitCode {
         Command::Integrate(a) => integrate::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Paper(a) => paper::run(a),
+        Command::Synth(a) => synth::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
