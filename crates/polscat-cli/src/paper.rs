@@ -296,7 +296,7 @@ fn fig1(out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf>> {
             ..FigureText::default()
         },
         x_label: "sin θi".into(),
-        y_label: "sin ⟨θt⟩".into(),
+        y_label: "sin(mean θt)".into(),
         x_axis: (0.0, 1.0, vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0]),
         y_axis: (0.0, 1.0, vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0]),
         series,

@@ -535,13 +535,13 @@ impl Layout {
         let caption_lines = text
             .caption
             .as_deref()
-            .map(|c| wrap(c, 100))
+            .map(|c| wrap(c, 112))
             .unwrap_or_default();
         let header =
-            px(if text.title.is_some() { 34.0 } else { 10.0 } + 20.0 * legend_rows as f64 + 6.0);
+            px(if text.title.is_some() { 34.0 } else { 10.0 } + 21.0 * legend_rows as f64 + 6.0);
         let panel = px(175.0);
         let x_axis = px(44.0);
-        let bottom = px(8.0 + 17.0 * caption_lines.len() as f64 + 6.0);
+        let bottom = px(8.0 + 18.0 * caption_lines.len() as f64 + 6.0);
         let width = px(760.0);
         let height = header + 4 * panel + x_axis + bottom;
         // The x axis covers the scan (and the data), widened to multiples of 30°.
@@ -691,7 +691,7 @@ fn render<DB: DrawingBackend>(
     // Title and legend.
     let mut y = layout.px(8.0);
     if let Some(title) = &text.title {
-        header.draw_text(title, &layout.font(17.0), (left, y))?;
+        header.draw_text(title, &layout.font(19.0), (left, y))?;
         y += layout.px(26.0);
     }
     let col_width = (layout.width as i32 - left - right) / layout.legend_columns as i32;
@@ -699,7 +699,7 @@ fn render<DB: DrawingBackend>(
     let legend_pos = |entry: usize| {
         let row = entry as i32 / layout.legend_columns as i32;
         let col = entry as i32 % layout.legend_columns as i32;
-        (left + col * col_width, y + row * layout.px(20.0))
+        (left + col * col_width, y + row * layout.px(21.0))
     };
     for (k, c) in curves.iter().enumerate() {
         let (x0, y0) = legend_pos(entry);
@@ -710,7 +710,7 @@ fn render<DB: DrawingBackend>(
             None => header.draw(&PathElement::new(seg, style))?,
             Some((d, g)) => header.draw(&DashedPathElement::new(seg, d, g, style))?,
         }
-        header.draw_text(&c.label, &layout.font(13.5), (x0 + layout.px(44.0), y0))?;
+        header.draw_text(&c.label, &layout.font(15.0), (x0 + layout.px(44.0), y0))?;
         entry += 1;
     }
     if !data.is_empty() {
@@ -724,7 +724,7 @@ fn render<DB: DrawingBackend>(
         header.draw(&Circle::new((xm, ym), layout.px(3.2), BLACK.filled()))?;
         header.draw_text(
             &text.data_label,
-            &layout.font(13.5),
+            &layout.font(15.0),
             (x0 + layout.px(44.0), y0),
         )?;
     }
@@ -774,8 +774,8 @@ fn render<DB: DrawingBackend>(
     // Caption.
     let mut y = layout.px(6.0);
     for line in &layout.caption_lines {
-        footer.draw_text(line, &layout.font(12.0), (left - layout.px(60.0), y))?;
-        y += layout.px(17.0);
+        footer.draw_text(line, &layout.font(13.5), (left - layout.px(60.0), y))?;
+        y += layout.px(18.0);
     }
     Ok(())
 }
@@ -812,8 +812,8 @@ where
         .axis_style(BLACK.stroke_width(1))
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
-        .label_style(layout.font(13.0))
-        .axis_desc_style(layout.font(14.5))
+        .label_style(layout.font(15.0))
+        .axis_desc_style(layout.font(16.5))
         .y_desc(y_label.as_str())
         .set_all_tick_mark_size(layout.px(4.0));
     let x_desc = text.angle_label.clone();
@@ -924,7 +924,7 @@ pub fn draw_line_chart(chart: &LineChart, out: &Path) -> anyhow::Result<()> {
         .text
         .caption
         .as_deref()
-        .map(|c| wrap(c, 90))
+        .map(|c| wrap(c, 94))
         .unwrap_or_default();
     let entries = chart.series.len();
     let legend_columns = if entries > 3 { 2 } else { 1 };
@@ -935,7 +935,7 @@ pub fn draw_line_chart(chart: &LineChart, out: &Path) -> anyhow::Result<()> {
     } + 20.0 * entries.div_ceil(legend_columns) as f64
         + 6.0);
     let (width, plot_h) = (px(640.0), px(420.0));
-    let footer = px(8.0 + 17.0 * caption_lines.len() as f64 + 6.0);
+    let footer = px(8.0 + 18.0 * caption_lines.len() as f64 + 6.0);
     let height = header + plot_h + footer;
     let draw = |root: DrawingArea<_, Shift>| -> anyhow::Result<()> {
         render_line_chart(
@@ -1001,14 +1001,14 @@ fn render_line_chart<DB: DrawingBackend>(
     let right = px(22.0);
     let mut y = px(8.0);
     if let Some(title) = &chart.text.title {
-        header.draw_text(title, &font(17.0), (left, y))?;
+        header.draw_text(title, &font(19.0), (left, y))?;
         y += px(26.0);
     }
     let width = root.dim_in_pixel().0 as i32;
     let col_width = (width - left - right) / legend_columns as i32;
     for (k, s) in chart.series.iter().enumerate() {
         let (row, col) = ((k / legend_columns) as i32, (k % legend_columns) as i32);
-        let (x0, y0) = (left + col * col_width, y + row * px(20.0));
+        let (x0, y0) = (left + col * col_width, y + row * px(21.0));
         let ym = y0 + px(8.0);
         let style = stroke(PALETTE[k % PALETTE.len()], scale);
         let seg = vec![(x0, ym), (x0 + px(36.0), ym)];
@@ -1016,7 +1016,7 @@ fn render_line_chart<DB: DrawingBackend>(
             None => header.draw(&PathElement::new(seg, style))?,
             Some((d, g)) => header.draw(&DashedPathElement::new(seg, d, g, style))?,
         }
-        header.draw_text(&s.label, &font(13.5), (x0 + px(44.0), y0))?;
+        header.draw_text(&s.label, &font(15.0), (x0 + px(44.0), y0))?;
     }
     let (x_lo, x_hi, x_ticks) = chart.x_axis.clone();
     let (y_lo, y_hi, y_ticks) = chart.y_axis.clone();
@@ -1046,8 +1046,8 @@ fn render_line_chart<DB: DrawingBackend>(
         .bold_line_style(RGBColor(225, 225, 225).stroke_width(1))
         .light_line_style(TRANSPARENT)
         .axis_style(BLACK.stroke_width(1))
-        .label_style(font(13.0))
-        .axis_desc_style(font(14.5))
+        .label_style(font(15.0))
+        .axis_desc_style(font(16.5))
         .x_desc(chart.x_label.as_str())
         .y_desc(chart.y_label.as_str())
         .set_all_tick_mark_size(px(4.0))
@@ -1081,8 +1081,8 @@ fn render_line_chart<DB: DrawingBackend>(
     )))?;
     let mut y = px(6.0);
     for line in caption_lines {
-        footer.draw_text(line, &font(12.0), (left - px(50.0), y))?;
-        y += px(17.0);
+        footer.draw_text(line, &font(13.5), (left - px(50.0), y))?;
+        y += px(18.0);
     }
     Ok(())
 }
