@@ -632,8 +632,7 @@ fn stroke(color: RGBColor, scale: f64) -> ShapeStyle {
     color.stroke_width((2.0 * scale).round().max(1.0) as u32)
 }
 
-/// Draws a polyline in the given dash style on any drawing area whose coordinates are
-/// the element's.
+/// Dash and gap lengths (pixels) of a line style; `None` for a solid line.
 fn dash_lengths(dash: Dash, scale: f64) -> Option<(i32, i32)> {
     match dash {
         Dash::Solid => None,
