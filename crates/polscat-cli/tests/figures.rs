@@ -252,6 +252,68 @@ fn plot_rejects_bad_data_files_naming_the_problem() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+#[test]
+fn plot_projects_measured_mueller_matrices_onto_the_plotted_polarization() {
+    let dir = scratch("mueller");
+    // `polscat eval` writes theta_i,theta_s,phi_s,m00…m33: a measured-data file as it is.
+    let eval = ok(&[
+        "eval",
+        &example("red-paint.toml"),
+        "--incidence",
+        "60",
+        "--scan=-80:80:10",
+    ]);
+    let data = dir.join("mueller.csv");
+    std::fs::write(&data, &eval.stdout).unwrap();
+    let out = dir.join("mueller.svg");
+    ok(&[
+        "plot",
+        &example("red-paint.toml"),
+        "--incidence",
+        "60",
+        "--scan=-89:89:1",
+        "--polarization",
+        "p",
+        "--data",
+        data.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let (_, _, circles, _) = check_svg(&out, "circle");
+    assert_eq!(
+        circles,
+        4 * 17 + 1,
+        "every point in every panel, and the legend"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn plot_refuses_data_measured_with_another_polarization() {
+    let dir = scratch("otherpol");
+    let data = dir.join("s.csv");
+    std::fs::write(
+        &data,
+        "theta_i,theta_s,phi_s,polarization,brdf\n60,10,0,s,0.1\n60,20,0,s,0.1\n",
+    )
+    .unwrap();
+    let out = dir.join("s.svg");
+    let e = fails(&[
+        "plot",
+        &example("white-paint.toml"),
+        "--incidence",
+        "60",
+        "--scan=-80:80:10",
+        "--data",
+        data.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(e.contains("polarization 45"), "{e}");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 fn fresnel_reflectance(theta_i: f64, n: f64) -> f64 {
     let (s, c) = theta_i.to_radians().sin_cos();
     let ct = (1.0 - s * s / (n * n)).sqrt();

@@ -432,6 +432,26 @@ mod tests {
     }
 
     #[test]
+    fn noisy_integrand_stops_at_its_noise_level_and_reports_it() {
+        // x² on [0, 1] with a deterministic "Monte Carlo" error of ±1e-4 at every point,
+        // each reported as its standard error.
+        let f = |x: f64| {
+            let wobble = ((x * 1e4).sin() * 43758.545).fract();
+            Sample {
+                value: Stokes::new(x * x + 1e-4 * wobble, 0.0, 0.0, 0.0),
+                quad_err: 0.0,
+                carried_err: 1e-4,
+                evaluations: 1,
+            }
+        };
+        let r = adaptive(&f, &[0.0, 1.0], &Options::default(), false);
+        assert!(r.evaluations < 15 * 50, "{} evaluations", r.evaluations);
+        let error = r.quad_err + r.carried_err;
+        assert!((r.value[0] - 1.0 / 3.0).abs() <= error, "{r:?}");
+        assert!(error < 1e-3);
+    }
+
+    #[test]
     fn white_paint_reflects_all_but_the_specular_fresnel_reflectance() {
         let model = parse_model(
             "[[component]]\ntype = \"diffuse\"\nn = 1.5\nreflectance = 1.0\n",
