@@ -14,10 +14,12 @@
 
 use crate::output::push_f64;
 use crate::plot::{
-    draw_line_chart, draw_scan_figure, write_atomically, Curve, Dash, FigureText, LineChart, Series,
+    draw_line_chart, draw_scan_figure, scan_curve, write_atomically, Curve, Dash, FigureText,
+    LineChart, Series,
 };
 use anyhow::Context;
-use polscat::{parse_model, Geometry, Model, Polarization, PolarizationParameters};
+use polscat::data::GeometryRow;
+use polscat::{parse_model, Geometry, Model, Polarization};
 use std::path::{Path, PathBuf};
 
 /// Which figure.
@@ -421,21 +423,21 @@ fn scan_figure(
         .iter()
         .map(|m| parse_model(m.toml, &format!("{name} ({})", m.label)))
         .collect::<Result<Vec<_>, _>>()?;
-    let angles: Vec<f64> = (0..=178).map(|k| -89.0 + k as f64).collect();
-    let fine: Vec<f64> = (0..=1780).map(|k| -89.0 + 0.1 * k as f64).collect();
-    let s_in = Polarization::Plus45.stokes();
-    let scan = |model: &Model, angles: &[f64]| -> Vec<(f64, PolarizationParameters)> {
-        let g: Vec<Geometry> = angles
+    let rows_of = |angles: &[f64]| -> anyhow::Result<Vec<GeometryRow>> {
+        Ok(angles
             .iter()
-            .map(|&t| Geometry::from_degrees(THETA_I, t, 0.0).expect("scan angles are valid"))
-            .collect();
-        model
-            .estimate_many(&g)
-            .iter()
-            .zip(angles)
-            .map(|(e, &t)| (t, PolarizationParameters::of(&(e.value * s_in))))
-            .collect()
+            .map(|&t| GeometryRow::from_degrees(THETA_I, t, 0.0))
+            .collect::<Result<Vec<_>, _>>()?)
     };
+    let angles: Vec<f64> = (0..=178).map(|k| -89.0 + k as f64).collect();
+    let coarse = rows_of(&angles)?;
+    let fine = rows_of(
+        &(0..=1780)
+            .map(|k| -89.0 + 0.1 * k as f64)
+            .collect::<Vec<_>>(),
+    )?;
+    let s_in = Polarization::Plus45.stokes();
+    let scan = |model: &Model, rows: &[GeometryRow]| scan_curve(model, "", rows, &s_in).points;
     let mut columns = vec!["theta_s".to_string()];
     let mut tables = Vec::new();
     let mut curves = Vec::new();
@@ -443,7 +445,7 @@ fn scan_figure(
         for q in ["brdf", "dop", "docp", "eta"] {
             columns.push(format!("{}_{q}", m.column));
         }
-        tables.push(scan(model, &angles));
+        tables.push(scan(model, &coarse));
         // Closed-form curves are drawn from a finer scan; Monte Carlo ones from the table.
         let closed_form = model.estimate_many(&[Geometry::from_degrees(60.0, 10.0, 0.0)?])[0]
             .stderr

@@ -1167,6 +1167,27 @@ pub fn data_points(
     out
 }
 
+/// The curve of `model` along the geometries `rows` (in parallel) for incident light
+/// `s_in`, against the signed scattering angle of each row.
+pub fn scan_curve(
+    model: &polscat::Model,
+    label: impl Into<String>,
+    rows: &[polscat::data::GeometryRow],
+    s_in: &Stokes,
+) -> Curve {
+    let geometries: Vec<_> = rows.iter().map(|r| r.geometry).collect();
+    let points = model
+        .estimate_many(&geometries)
+        .iter()
+        .zip(rows)
+        .map(|(e, r)| {
+            let (s, _) = stokes_of(e, s_in);
+            (r.signed_theta_s(), PolarizationParameters::of(&s))
+        })
+        .collect();
+    Curve::new(label, points)
+}
+
 /// Arguments of `polscat plot`.
 #[derive(clap::Args, Debug)]
 pub struct PlotArgs {
@@ -1247,23 +1268,11 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
         }
         None => Vec::new(),
     };
-    let geometries: Vec<_> = rows.iter().map(|r| r.geometry).collect();
     let s_in = pol.stokes();
     let curves: Vec<Curve> = models
         .iter()
         .zip(labels(&a.models))
-        .map(|(m, label)| {
-            let points = m
-                .estimate_many(&geometries)
-                .iter()
-                .zip(&rows)
-                .map(|(e, r)| {
-                    let (s, _) = stokes_of(e, &s_in);
-                    (r.signed_theta_s(), PolarizationParameters::of(&s))
-                })
-                .collect();
-            Curve::new(label, points)
-        })
+        .map(|(m, label)| scan_curve(m, label, &rows, &s_in))
         .collect();
     let all_transmission = models.iter().all(|m| m.mode() == Mode::Transmission);
     let text = FigureText {
