@@ -1,12 +1,13 @@
 //! `polscat fit`: adjust a model's parameters to a measured scan, with standard errors.
 
 use crate::fit_plot;
+use crate::plot::write_atomically;
 use anyhow::{anyhow, Context};
 use polscat::data::read_measured;
 use polscat::fit::{fit, FitReport, FreeSpec, LevenbergMarquardt, Progress, ScanFit};
 use polscat::Polarization;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `polscat fit`.
 #[derive(clap::Args, Debug)]
@@ -35,29 +36,12 @@ pub struct FitArgs {
     /// Incident polarization of rows without a `polarization` column.
     #[arg(long, allow_hyphen_values = true, default_value = "45")]
     pub polarization: String,
-    /// Draw the data, the fitted curves and the residuals to an SVG file.
+    /// Draw the data, the fitted curves and the residuals (in standard errors) to an SVG file.
     #[arg(long, value_name = "FIG.svg")]
     pub plot: Option<PathBuf>,
     /// Iteration limit of the solver.
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
-}
-
-/// Writes `contents` to `path` through a temporary file beside it, so that a failure
-/// leaves no half-written file.
-fn write_atomically(path: &Path, contents: &str) -> anyhow::Result<()> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| anyhow!("{}: not a file name", path.display()))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(".partial");
-    let tmp = path.with_file_name(tmp_name);
-    std::fs::write(&tmp, contents).with_context(|| format!("cannot write {}", path.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        anyhow!("cannot write {}: {e}", path.display())
-    })
 }
 
 pub fn run(a: FitArgs) -> anyhow::Result<()> {
@@ -70,6 +54,14 @@ pub fn run(a: FitArgs) -> anyhow::Result<()> {
         .iter()
         .map(|f| f.parse::<FreeSpec>().map_err(|e| anyhow!("--free: {e}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    if let Some(path) = &a.plot {
+        if path.extension().and_then(|e| e.to_str()) != Some("svg") {
+            anyhow::bail!(
+                "--plot {}: the fit figure is written as SVG; name it FIG.svg",
+                path.display()
+            );
+        }
+    }
     let model_origin = a.model.display().to_string();
     let text = std::fs::read_to_string(&a.model)
         .with_context(|| format!("{model_origin}: cannot read the model file"))?;
@@ -107,12 +99,12 @@ pub fn run(a: FitArgs) -> anyhow::Result<()> {
         Some(_) => Some(fit_plot::draw_fit_figure(&problem, &report)?),
         None => None,
     };
-    write_atomically(&a.output, &fitted)?;
+    write_atomically(&a.output, fitted.as_bytes())?;
     if let Some(path) = &a.report {
-        write_atomically(path, &json)?;
+        write_atomically(path, json.as_bytes())?;
     }
     if let (Some(path), Some(svg)) = (&a.plot, &svg) {
-        write_atomically(path, svg)?;
+        write_atomically(path, svg.as_bytes())?;
     }
     eprint!("{}", summary(&problem, &report));
     Ok(())

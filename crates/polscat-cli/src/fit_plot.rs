@@ -85,6 +85,7 @@ pub fn draw_fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<
     let pad = ((xmax - xmin) * 0.03).max(1.0);
     let (x0, x1) = (xmin - pad, xmax + pad);
 
+    crate::plot::register_font();
     let mut svg = String::new();
     {
         let height = PANEL_HEIGHT * (quantities.len() as u32 + 1);

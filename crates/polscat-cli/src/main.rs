@@ -3,8 +3,12 @@
 mod eval;
 mod fit;
 mod fit_plot;
+mod integrate;
 mod models;
 mod output;
+mod paper;
+mod plot;
+mod synth;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +27,15 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Fit a model's parameters to a measured scan, with standard errors.
     Fit(fit::FitArgs),
+    /// Directional–hemispherical reflectance (or transmittance) with an error estimate.
+    Integrate(integrate::IntegrateArgs),
+    /// Draw the paper's figure of an in-plane scan (brdf, dop, docp, eta) for model files,
+    /// with measured points, as SVG or PNG.
+    Plot(plot::PlotArgs),
+    /// Recompute the model curves of the source paper's figures (CSV and SVG).
+    Paper(paper::PaperArgs),
+    /// Make a synthetic measured data set (labelled as such) from a model, with noise.
+    Synth(synth::SynthArgs),
     /// List every component type with its parameters, units, defaults and ranges.
     Models(models::ModelsArgs),
 }
@@ -33,6 +46,10 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Models(a) => models::run(a),
         Command::Fit(a) => fit::run(a),
+        Command::Integrate(a) => integrate::run(a),
+        Command::Plot(a) => plot::run(a),
+        Command::Paper(a) => paper::run(a),
+        Command::Synth(a) => synth::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

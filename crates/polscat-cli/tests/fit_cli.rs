@@ -99,7 +99,12 @@ fn a_fit_that_fails_writes_nothing_and_says_why() {
     let report = dir.join("report.json");
     let start = examples().join("red-paint-start.toml");
     let data = examples().join("fit-demo-synthetic.csv");
-    let cases: [(&[&str], &str); 4] = [
+    let png = dir.join("fit.png");
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--free", "g", "--plot", png.to_str().unwrap()],
+            "written as SVG",
+        ),
         (&["--free", "component[3].g"], "3 component(s)"),
         (&["--free", "component[1].g=-3:1"], "-1 < g < 1"),
         (
