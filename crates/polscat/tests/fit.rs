@@ -360,3 +360,28 @@ fn eta_is_compared_as_an_axis_so_a_half_turn_changes_nothing() {
         );
     }
 }
+
+#[test]
+fn each_row_is_compared_for_its_own_incident_polarization() {
+    // Noiseless brdf and dop for s and p incident light, in one file: only with each row's
+    // own polarization does the truth fit exactly.
+    let model = parse_model(TRUTH, "truth.toml").unwrap();
+    let mut text = String::from("theta_i,theta_s,phi_s,polarization,brdf,brdf_err,dop,dop_err\n");
+    for pol in [Polarization::S, Polarization::P] {
+        for t in scan(-80.0, 80.0, 10.0) {
+            let g = polscat::Geometry::from_degrees(60.0, t, 0.0).unwrap();
+            let p = polscat::PolarizationParameters::of(&(model.mueller(&g) * pol.stokes()));
+            text += &format!(
+                "60,{t},0,{pol},{:e},{:e},{:e},0.01\n",
+                p.brdf,
+                0.05 * p.brdf,
+                p.dop
+            );
+        }
+    }
+    let data = parse_measured(&text, "sp.csv", Polarization::Plus45).unwrap();
+    let start = TRUTH.replace("g = 0.5", "g = 0.1");
+    let report = run(&start, &data, &["g", "component[1].weight"]).unwrap();
+    assert!(report.chi2 < 1e-8, "{report:?}");
+    assert!((report.parameters[0].value - 0.5).abs() < 1e-5);
+}
