@@ -2,8 +2,10 @@
 //! transmission (Sec. 8).
 
 use crate::geometry::{Geometry, Mode};
+use crate::polar::fresnel::{reflection_real, transmission_real};
 use crate::polar::{
-    fresnel_coefficients, mueller_of_jones, Complex, Jones, Mueller, SpBasis, Vec3,
+    fresnel_coefficients, mueller_of_jones, mueller_of_real_jones, Complex, Jones, Mueller,
+    RealJones, SpBasis, Vec3,
 };
 use crate::slope::SlopeDistribution;
 
@@ -25,6 +27,9 @@ pub(crate) struct ReflectingFacet {
     pub cos_theta_n: f64,
     /// `cos ι = −k_i·n̂`, the local angle of incidence.
     pub cos_iota: f64,
+    /// `tan² θn`, the squared slope magnitude, from the unnormalized bisector (free of
+    /// cancellation near `θn = 0`).
+    pub tan2: f64,
 }
 
 impl ReflectingFacet {
@@ -33,26 +38,17 @@ impl ReflectingFacet {
     #[inline]
     pub fn of(k_i: &Vec3, k_s: &Vec3) -> Option<Self> {
         let h = k_s - k_i;
-        let len = h.norm();
-        if len == 0.0 {
+        let len2 = h.norm_squared();
+        if len2 == 0.0 || h.z <= 0.0 {
             return None;
         }
-        let normal = h / len;
-        if normal.z <= 0.0 {
-            return None;
-        }
+        let normal = h * (1.0 / len2.sqrt());
         Some(ReflectingFacet {
             normal,
             cos_theta_n: normal.z,
             cos_iota: (-k_i.dot(&normal)).clamp(0.0, 1.0),
+            tan2: (h.x * h.x + h.y * h.y) / (h.z * h.z),
         })
-    }
-
-    /// `tan θn`, the slope magnitude of the facet.
-    #[inline]
-    pub fn slope(&self) -> f64 {
-        let c = self.cos_theta_n;
-        (1.0 - c * c).max(0.0).sqrt() / c
     }
 }
 
@@ -69,9 +65,33 @@ pub(crate) fn local_s(k: &Vec3, normal: &Vec3, fallback: &Vec3) -> Vec3 {
     }
 }
 
-/// The Jones matrix of a facet between the global s/p bases of the incoming ray `k₁` and
-/// the outgoing ray `k₂`: `E' = a_s (E·ŝ_l) ŝ_l + a_p (E·p̂_l,1) p̂_l,2` with
+/// The geometric parts of the facet Jones matrix between the global s/p bases of the
+/// incoming ray `k₁` and the outgoing ray `k₂`: the real matrices `A`, `B` with
+/// `J = a_s A + a_p B`, from `E' = a_s (E·ŝ_l) ŝ_l + a_p (E·p̂_l,1) p̂_l,2`,
 /// `ŝ_l = unit(k₁ × n̂)`, `p̂_l,j = k_j × ŝ_l` (THEORY.md Secs. 7–8).
+#[inline]
+pub(crate) fn facet_projections(
+    k1: &Vec3,
+    b1: &SpBasis,
+    k2: &Vec3,
+    b2: &SpBasis,
+    normal: &Vec3,
+) -> (RealJones, RealJones) {
+    let s_l = local_s(k1, normal, &b1.s);
+    let p_l1 = k1.cross(&s_l);
+    let p_l2 = k2.cross(&s_l);
+    let (s1, p1) = (s_l.dot(&b1.s), s_l.dot(&b1.p));
+    let (q1, q2) = (p_l1.dot(&b1.s), p_l1.dot(&b1.p));
+    let (os, op) = (b2.s.dot(&s_l), b2.p.dot(&s_l));
+    let (ps, pp) = (b2.s.dot(&p_l2), b2.p.dot(&p_l2));
+    (
+        RealJones::new(os * s1, os * p1, op * s1, op * p1),
+        RealJones::new(ps * q1, ps * q2, pp * q1, pp * q2),
+    )
+}
+
+/// The Jones matrix of a facet between the global s/p bases of the incoming ray `k₁` and
+/// the outgoing ray `k₂`, with local amplitudes `a_s`, `a_p` ([`facet_projections`]).
 #[inline]
 pub(crate) fn facet_jones(
     k1: &Vec3,
@@ -82,19 +102,8 @@ pub(crate) fn facet_jones(
     a_s: Complex,
     a_p: Complex,
 ) -> Jones {
-    let s_l = local_s(k1, normal, &b1.s);
-    let p_l1 = k1.cross(&s_l);
-    let p_l2 = k2.cross(&s_l);
-    let (s1, p1) = (s_l.dot(&b1.s), s_l.dot(&b1.p));
-    let (q1, q2) = (p_l1.dot(&b1.s), p_l1.dot(&b1.p));
-    let (os, op) = (b2.s.dot(&s_l), b2.p.dot(&s_l));
-    let (ps, pp) = (b2.s.dot(&p_l2), b2.p.dot(&p_l2));
-    Jones::new(
-        a_s * (os * s1) + a_p * (ps * q1),
-        a_s * (os * p1) + a_p * (ps * q2),
-        a_s * (op * s1) + a_p * (pp * q1),
-        a_s * (op * p1) + a_p * (pp * q2),
-    )
+    let (a, b) = facet_projections(k1, b1, k2, b2, normal);
+    Jones::from_fn(|r, c| a_s * a[(r, c)] + a_p * b[(r, c)])
 }
 
 impl Facet {
@@ -129,17 +138,31 @@ impl Facet {
     /// `F = P(ζ) / (4 cos⁴θn cos θi cos θs) · M(J)` (THEORY.md Sec. 7).
     #[inline]
     pub fn reflection(&self, g: &Geometry) -> Mueller {
-        let k_i = g.k_incident();
-        let k_s = g.k_scattered(Mode::Reflection);
+        // The directions of Geometry::k_incident and k_scattered, keeping the sines and
+        // cosines for the bases.
+        let (sin_i, cos_i) = g.theta_i.sin_cos();
+        let (sin_s, cos_s) = g.theta_s.sin_cos();
+        let (sin_p, cos_p) = g.phi_s.sin_cos();
+        let k_i = Vec3::new(sin_i, 0.0, -cos_i);
+        let k_s = Vec3::new(sin_s * cos_p, sin_s * sin_p, cos_s);
         let Some(facet) = ReflectingFacet::of(&k_i, &k_s) else {
             return Mueller::zeros();
         };
-        let fr = fresnel_coefficients(facet.cos_iota, self.n);
-        let (b_i, b_s) = (SpBasis::of(&k_i), SpBasis::of(&k_s));
-        let j = facet_jones(&k_i, &b_i, &k_s, &b_s, &facet.normal, fr.r_s, fr.r_p);
-        let c2 = facet.cos_theta_n * facet.cos_theta_n;
-        let scale = self.slopes.density(facet.slope()) / (4.0 * c2 * c2 * g.theta_i.cos() * k_s.z);
-        mueller_of_jones(&j) * scale
+        let normal = facet.normal;
+        let b_i = SpBasis::of_angles(sin_i, 0.0, 1.0, &k_i);
+        let b_s = SpBasis::of_angles(sin_s, sin_p, cos_p, &k_s);
+        let m = if self.n.im == 0.0 && self.n.re >= 1.0 {
+            // No absorption and no total reflection: a real Jones matrix.
+            let (r_s, r_p) = reflection_real(facet.cos_iota, self.n.re);
+            let (a, b) = facet_projections(&k_i, &b_i, &k_s, &b_s, &normal);
+            mueller_of_real_jones(&(a * r_s + b * r_p))
+        } else {
+            let fr = fresnel_coefficients(facet.cos_iota, self.n);
+            mueller_of_jones(&facet_jones(&k_i, &b_i, &k_s, &b_s, &normal, fr.r_s, fr.r_p))
+        };
+        let c2 = normal.z * normal.z;
+        let scale = self.slopes.density_of_tan2(facet.tan2) / (4.0 * c2 * c2 * cos_i * cos_s);
+        m * scale
     }
 
     /// `F = P(ζ) n³ cos²ι_t / (cos⁴θn cos θi cos θt (n cos ι_t − cos ι_i)²) · M(J)`
@@ -147,30 +170,37 @@ impl Facet {
     #[inline]
     pub fn transmission(&self, g: &Geometry) -> Mueller {
         let n = self.n.re;
-        let k_i = g.k_incident();
-        let k_t = g.k_scattered(Mode::Transmission);
+        let (sin_i, cos_i) = g.theta_i.sin_cos();
+        let (sin_s, cos_s) = g.theta_s.sin_cos();
+        let (sin_p, cos_p) = g.phi_s.sin_cos();
+        let k_i = Vec3::new(sin_i, 0.0, -cos_i);
+        let k_t = Vec3::new(sin_s * cos_p, sin_s * sin_p, -cos_s);
         let mut h = k_i - k_t * n;
         if h.z < 0.0 {
             h = -h;
         }
-        let len = h.norm();
-        if len == 0.0 {
+        let len2 = h.norm_squared();
+        if len2 == 0.0 {
             return Mueller::zeros();
         }
-        let normal = h / len;
+        let normal = h * (1.0 / len2.sqrt());
         let cos_ii = -k_i.dot(&normal);
         let cos_it = -k_t.dot(&normal);
         if cos_ii <= 0.0 || cos_it <= 0.0 || normal.z <= 0.0 {
             return Mueller::zeros();
         }
-        let fr = fresnel_coefficients(cos_ii.min(1.0), self.n);
-        let (b_i, b_t) = (SpBasis::of(&k_i), SpBasis::of(&k_t));
-        let j = facet_jones(&k_i, &b_i, &k_t, &b_t, &normal, fr.t_s, fr.t_p);
+        // The facet refracts k_i into k_t by construction (sin ι_i ≤ n), so the
+        // coefficients are real.
+        let (t_s, t_p, _) = transmission_real(cos_ii.min(1.0), n);
+        let b_i = SpBasis::of_angles(sin_i, 0.0, 1.0, &k_i);
+        let b_t = SpBasis::of_angles(sin_s, sin_p, cos_p, &k_t);
+        let (a, b) = facet_projections(&k_i, &b_i, &k_t, &b_t, &normal);
+        let m = mueller_of_real_jones(&(a * t_s + b * t_p));
         let cn = normal.z;
-        let slope = (1.0 - cn * cn).max(0.0).sqrt() / cn;
+        let tan2 = (h.x * h.x + h.y * h.y) / (h.z * h.z);
         let d = n * cos_it - cos_ii;
-        let scale = self.slopes.density(slope) * n * n * n * cos_it * cos_it
-            / (cn * cn * cn * cn * g.theta_i.cos() * (-k_t.z) * d * d);
-        mueller_of_jones(&j) * scale
+        let scale = self.slopes.density_of_tan2(tan2) * n * n * n * cos_it * cos_it
+            / (cn * cn * cn * cn * cos_i * cos_s * d * d);
+        m * scale
     }
 }

@@ -176,21 +176,30 @@ impl Model {
     /// quadrature across components.
     pub fn estimate(&self, g: &Geometry) -> Estimate {
         let mut value = Mueller::zeros();
-        let mut var = Mueller::zeros();
+        // Closed-form components are exact; the variance (and its 16 square roots) is
+        // only formed once a component reports a non-zero standard error.
+        let mut var: Option<Mueller> = None;
         for w in &self.components {
             let e = w.component.estimate(g, self.mode);
             value += e.value * w.weight;
-            var += e.stderr.component_mul(&e.stderr) * (w.weight * w.weight);
+            if e.stderr != Mueller::zeros() {
+                *var.get_or_insert_with(Mueller::zeros) +=
+                    e.stderr.component_mul(&e.stderr) * (w.weight * w.weight);
+            }
         }
         Estimate {
             value,
-            stderr: var.map(f64::sqrt),
+            stderr: var.map_or_else(Mueller::zeros, |v| v.map(f64::sqrt)),
         }
     }
 
     /// The Mueller-matrix BRDF (or BTDF) at one geometry.
+    #[inline]
     pub fn mueller(&self, g: &Geometry) -> Mueller {
-        self.estimate(g).value
+        match self.components.as_slice() {
+            [one] => one.component.estimate(g, self.mode).value * one.weight,
+            _ => self.estimate(g).value,
+        }
     }
 
     /// Estimates at many geometries, in parallel over all cores, in input order.

@@ -4,15 +4,15 @@
 use crate::geometry::Geometry;
 use crate::phase::{PhaseFunction, PhaseKind};
 use crate::polar::fresnel::transmission_real;
-use crate::polar::{
-    internal_diffuse_reflectance, mueller_of_jones, Complex, Jones, Mueller, SpBasis, Vec3,
-};
+use crate::polar::{internal_diffuse_reflectance, mueller_of_real_jones, Mueller, RealJones, SpBasis, Vec3};
 use std::f64::consts::PI;
 
 /// Refraction of an external direction at polar angle `θ` into the binder, and the Fresnel
 /// transmission amplitudes from air at that angle.
 #[derive(Clone, Copy, Debug)]
 struct Refracted {
+    /// `sin θ` outside.
+    sin_out: f64,
     /// `cos θ` outside.
     cos_out: f64,
     /// `cos θ'` inside, `sqrt(1 − sin²θ/n²)`.
@@ -31,6 +31,7 @@ impl Refracted {
         }
         let (t_s, t_p, cos_in) = transmission_real(cos, n);
         Some(Refracted {
+            sin_out: sin,
             cos_out: cos,
             cos_in,
             t_s,
@@ -86,9 +87,8 @@ impl SingleScatter {
         };
         let scale = self.albedo * inc.cos_in * out.cos_in
             / (inc.cos_out * out.cos_out * (inc.cos_in + out.cos_in));
-        let sin_i = g.theta_i.sin();
+        let (sin_i, sin_s) = (inc.sin_out, out.sin_out);
         let k_in = Vec3::new(sin_i / n, 0.0, -inc.cos_in);
-        let (sin_s, _) = g.theta_s.sin_cos();
         let (sp, cp) = g.phi_s.sin_cos();
         let k_out = Vec3::new(sin_s * cp / n, sin_s * sp / n, out.cos_in);
         match self.phase.kind {
@@ -98,18 +98,16 @@ impl SingleScatter {
             }
             PhaseKind::RayleighHg => {
                 let (b_in, b_out) = (SpBasis::of(&k_in), SpBasis::of(&k_out));
-                let (inner, c) = PhaseFunction::rayleigh_jones(&k_in, &b_in, &k_out, &b_out);
-                let diag = |a: f64, b: f64| {
-                    Jones::new(
-                        Complex::new(a, 0.0),
-                        Complex::new(0.0, 0.0),
-                        Complex::new(0.0, 0.0),
-                        Complex::new(b, 0.0),
-                    )
-                };
-                let j = diag(out.t_s, out.t_p) * inner * diag(inc.t_s, inc.t_p);
+                let (inner, c) = PhaseFunction::rayleigh_jones_real(&k_in, &b_in, &k_out, &b_out);
+                // diag(t_s, t_p)(θs) · inner · diag(t_s, t_p)(θi)
+                let j = RealJones::new(
+                    out.t_s * inner[(0, 0)] * inc.t_s,
+                    out.t_s * inner[(0, 1)] * inc.t_p,
+                    out.t_p * inner[(1, 0)] * inc.t_s,
+                    out.t_p * inner[(1, 1)] * inc.t_p,
+                );
                 let p = self.phase.hg.eval(c) * 2.0 / (1.0 + c * c);
-                mueller_of_jones(&j) * (scale * p)
+                mueller_of_real_jones(&j) * (scale * p)
             }
         }
     }

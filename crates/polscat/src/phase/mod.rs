@@ -1,6 +1,8 @@
 //! Phase functions of pigment scattering inside the binder (THEORY.md Sec. 3).
 
-use crate::polar::{mueller_of_jones, rotator, Complex, Jones, Mueller, SpBasis, Vec3};
+use crate::polar::{
+    mueller_of_real_jones, Complex, Jones, Mueller, RealJones, SpBasis, Vec3,
+};
 use std::f64::consts::PI;
 
 /// The Henyey–Greenstein phase function, normalized to 1 over the sphere, with asymmetry
@@ -88,6 +90,18 @@ impl PhaseFunction {
     /// `π` it takes `ê = ŝ₁`.
     #[inline]
     pub fn rayleigh_jones(k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> (Jones, f64) {
+        let (j, c) = Self::rayleigh_jones_real(k1, b1, k2, b2);
+        (j.map(|x| Complex::new(x, 0.0)), c)
+    }
+
+    /// [`PhaseFunction::rayleigh_jones`] in real arithmetic (the matrix is real).
+    #[inline]
+    pub fn rayleigh_jones_real(
+        k1: &Vec3,
+        b1: &SpBasis,
+        k2: &Vec3,
+        b2: &SpBasis,
+    ) -> (RealJones, f64) {
         let cos_theta = k1.dot(k2).clamp(-1.0, 1.0);
         let cross = k1.cross(k2);
         let len = cross.norm();
@@ -96,15 +110,16 @@ impl PhaseFunction {
         let e = if len > 1e-9 { cross / len } else { b1.s };
         let pi1 = k1.cross(&e);
         let pi2 = k2.cross(&e);
-        let r_in = rotator(&e, &pi1, &b1.s, &b1.p);
-        let r_out = rotator(&b2.s, &b2.p, &e, &pi2);
-        let scat = Jones::new(
-            Complex::new(1.0, 0.0),
-            Complex::new(0.0, 0.0),
-            Complex::new(0.0, 0.0),
-            Complex::new(cos_theta, 0.0),
+        // R_in = [[ê·ŝ₁, ê·p̂₁], [π̂₁·ŝ₁, π̂₁·p̂₁]], R_out = [[ŝ₂·ê, ŝ₂·π̂₂], [p̂₂·ê, p̂₂·π̂₂]];
+        // R_out diag(1, cos θ) R_in.
+        let r_in = RealJones::new(e.dot(&b1.s), e.dot(&b1.p), pi1.dot(&b1.s), pi1.dot(&b1.p));
+        let r_out = RealJones::new(
+            b2.s.dot(&e),
+            b2.s.dot(&pi2) * cos_theta,
+            b2.p.dot(&e),
+            b2.p.dot(&pi2) * cos_theta,
         );
-        (r_out * scat * r_in, cos_theta)
+        (r_out * r_in, cos_theta)
     }
 
     /// The Mueller phase matrix (sr⁻¹) from `k₁` to `k₂` between their s/p bases.
@@ -113,8 +128,8 @@ impl PhaseFunction {
     pub fn mueller(&self, k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> Mueller {
         match self.kind {
             PhaseKind::RayleighHg => {
-                let (j, c) = Self::rayleigh_jones(k1, b1, k2, b2);
-                mueller_of_jones(&j) * (self.hg.eval(c) * 2.0 / (1.0 + c * c))
+                let (j, c) = Self::rayleigh_jones_real(k1, b1, k2, b2);
+                mueller_of_real_jones(&j) * (self.hg.eval(c) * 2.0 / (1.0 + c * c))
             }
             PhaseKind::Hg => {
                 let mut m = Mueller::zeros();

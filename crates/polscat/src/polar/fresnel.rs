@@ -55,6 +55,19 @@ pub(crate) fn transmission_real(cos_iota: f64, n: f64) -> (f64, f64, f64) {
     (t_s, t_p, cos_t)
 }
 
+/// Real-index fast path: `(r_s, r_p)` for a non-absorbing interface of index `n ≥ 1`
+/// (no total reflection), the same values as [`fresnel_coefficients`].
+#[inline]
+pub(crate) fn reflection_real(cos_iota: f64, n: f64) -> (f64, f64) {
+    let sin2 = (1.0 - cos_iota * cos_iota).max(0.0);
+    let cos_t = (1.0 - sin2 / (n * n)).max(0.0).sqrt();
+    let n_ct = n * cos_t;
+    let n_ci = n * cos_iota;
+    let r_s = (cos_iota - n_ct) / (cos_iota + n_ct);
+    let r_p = (n_ci - cos_t) / (n_ci + cos_t);
+    (r_s, r_p)
+}
+
 /// The hemispherically weighted internal reflectance of a flat binder/air interface,
 /// `R = ∫₀^{π/2} ½(|r_s(θ')|² + |r_p(θ')|²) 2 cos θ' sin θ' dθ'` for light inside a medium of
 /// index `n` striking the surface at `θ'` (THEORY.md Sec. 5).

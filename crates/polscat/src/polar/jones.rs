@@ -37,6 +37,24 @@ impl SpBasis {
     }
 }
 
+impl SpBasis {
+    /// The s/p basis of `k = (sin θ cos φ, sin θ sin φ, k_z)` from its angles, without a
+    /// square root: `ŝ = (sin φ, −cos φ, 0)`, `p̂ = (k_z cos φ, k_z sin φ, −sin θ)`. Equal
+    /// to [`SpBasis::of`] (to rounding); near the pole (`sin θ ≤ 1e-12`, or `sin θ < 0`)
+    /// it defers to it, so the normal-incidence convention is kept.
+    #[inline]
+    pub fn of_angles(sin_theta: f64, sin_phi: f64, cos_phi: f64, k: &Vec3) -> SpBasis {
+        if sin_theta > 1e-12 {
+            SpBasis {
+                s: Vec3::new(sin_phi, -cos_phi, 0.0),
+                p: Vec3::new(k.z * cos_phi, k.z * sin_phi, -sin_theta),
+            }
+        } else {
+            SpBasis::of(k)
+        }
+    }
+}
+
 /// The real Jones matrix that re-expresses a field given in the basis `(in0, in1)` in the
 /// basis `(out0, out1)`: element `[a][b] = out_a · in_b` (THEORY.md Sec. 3).
 #[inline]
@@ -67,6 +85,18 @@ mod tests {
             assert!((b.p.norm() - 1.0).abs() < 1e-15);
             assert!(b.s.dot(&b.p).abs() < 1e-15);
             assert!((b.s.cross(&b.p) - k).norm() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn basis_from_angles_equals_the_basis_of_the_direction() {
+        for (t, ph, up) in [(0.7, 2.1, true), (1.2, -0.4, false), (1e-13, 1.0, true), (0.0, 0.3, false), (1.5, 0.0, true)] {
+            let (st, ct) = f64::sin_cos(t);
+            let (sp, cp) = f64::sin_cos(ph);
+            let k = Vec3::new(st * cp, st * sp, if up { ct } else { -ct });
+            let a = SpBasis::of_angles(st, sp, cp, &k);
+            let b = SpBasis::of(&k);
+            assert!((a.s - b.s).norm() < 1e-15 && (a.p - b.p).norm() < 1e-15, "{t} {ph} {up}");
         }
     }
 

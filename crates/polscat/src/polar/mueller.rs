@@ -65,6 +65,41 @@ pub fn mueller_of_jones(j: &Jones) -> Mueller {
     )
 }
 
+/// A real 2×2 Jones matrix (no retardance), as non-absorbing interfaces and Rayleigh
+/// scattering give.
+pub type RealJones = nalgebra::Matrix2<f64>;
+
+/// The Mueller matrix of a real Jones matrix `[[a, b], [c, d]]`: the same map as
+/// [`mueller_of_jones`], written out for real elements (the `V` row and column decouple,
+/// `m33 = ad − bc`).
+#[inline]
+pub fn mueller_of_real_jones(j: &RealJones) -> Mueller {
+    let (a, b, c, d) = (j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]);
+    let (aa, bb, cc, dd) = (a * a, b * b, c * c, d * d);
+    let (h0_00, h0_11) = (aa + bb, cc + dd);
+    let (h1_00, h1_11) = (aa - bb, cc - dd);
+    let (h2_00, h2_11) = (2.0 * a * b, 2.0 * c * d);
+    let (ac, bd, ad, bc) = (a * c, b * d, a * d, b * c);
+    Mueller::new(
+        0.5 * (h0_00 + h0_11),
+        0.5 * (h1_00 + h1_11),
+        0.5 * (h2_00 + h2_11),
+        0.0,
+        0.5 * (h0_00 - h0_11),
+        0.5 * (h1_00 - h1_11),
+        0.5 * (h2_00 - h2_11),
+        0.0,
+        ac + bd,
+        ac - bd,
+        ad + bc,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        ad - bc,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -102,6 +137,15 @@ mod tests {
         let fast = mueller_of_jones(&j);
         let slow = mueller_by_kronecker(&j);
         assert!((fast - slow).abs().max() < 1e-14, "{fast}\n{slow}");
+    }
+
+    #[test]
+    fn real_jones_map_equals_the_complex_one() {
+        let r = RealJones::new(0.31, -0.72, 0.05, -0.93);
+        let j = r.map(|x| Complex::new(x, 0.0));
+        let fast = mueller_of_real_jones(&r);
+        let slow = mueller_of_jones(&j);
+        assert!((fast - slow).abs().max() < 1e-15, "{fast}\n{slow}");
     }
 
     #[test]

@@ -101,6 +101,16 @@ impl SlopeDistribution {
         }
     }
 
+    /// The slope density `P` per unit `d²ζ` at squared slope magnitude `ζ² = tan² θn`
+    /// (the same as [`SlopeDistribution::density`]`(ζ)`; the Gaussian needs no square root).
+    #[inline]
+    pub fn density_of_tan2(&self, tan2: f64) -> f64 {
+        match self.family {
+            SlopeFamily::Gaussian => (-tan2 * self.inv_s2).exp() * self.inv_s2 / PI,
+            SlopeFamily::Exponential => self.density(tan2.sqrt()),
+        }
+    }
+
     /// The density of the slope *magnitude*, `2πζ P(ζ)`, per unit `dζ`.
     pub fn radial_density(&self, zeta: f64) -> f64 {
         2.0 * PI * zeta * self.density(zeta)
