@@ -11,7 +11,7 @@ use std::f64::consts::PI;
 /// transmission amplitudes from air at that angle.
 #[derive(Clone, Copy, Debug)]
 struct Refracted {
-    /// `sin θ` outside.
+    /// `sin θ` outside (NaN when built by [`Refracted::from_cos`]).
     sin_out: f64,
     /// `cos θ` outside.
     cos_out: f64,
@@ -32,6 +32,23 @@ impl Refracted {
         let (t_s, t_p, cos_in) = transmission_real(cos, n);
         Some(Refracted {
             sin_out: sin,
+            cos_out: cos,
+            cos_in,
+            t_s,
+            t_p,
+        })
+    }
+
+    /// As [`Refracted::new`] from `cos θ` alone (the sine is not needed by the
+    /// depolarizing models, and one cosine is cheaper than a sine and a cosine).
+    #[inline]
+    fn from_cos(cos: f64, n: f64) -> Option<Self> {
+        if n < 1.0 && 1.0 - cos * cos > n * n {
+            return None;
+        }
+        let (t_s, t_p, cos_in) = transmission_real(cos, n);
+        Some(Refracted {
+            sin_out: f64::NAN,
             cos_out: cos,
             cos_in,
             t_s,
@@ -85,6 +102,11 @@ impl SingleScatter {
         else {
             return Mueller::zeros();
         };
+        if inc.cos_in + out.cos_in == 0.0 {
+            // Both rays refracted exactly along the surface (the critical angle of n < 1):
+            // c_i' c_s'/(c_i' + c_s') → 0.
+            return Mueller::zeros();
+        }
         let scale = self.albedo * inc.cos_in * out.cos_in
             / (inc.cos_out * out.cos_out * (inc.cos_in + out.cos_in));
         let (sin_i, sin_s) = (inc.sin_out, out.sin_out);
@@ -144,8 +166,8 @@ impl Diffuse {
     #[inline]
     pub fn mueller(&self, g: &Geometry) -> Mueller {
         let (Some(inc), Some(out)) = (
-            Refracted::new(g.theta_i, self.n),
-            Refracted::new(g.theta_s, self.n),
+            Refracted::from_cos(g.theta_i.cos(), self.n),
+            Refracted::from_cos(g.theta_s.cos(), self.n),
         ) else {
             return Mueller::zeros();
         };

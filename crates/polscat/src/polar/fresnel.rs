@@ -48,8 +48,9 @@ pub fn fresnel_coefficients(cos_iota: f64, n: Complex) -> Fresnel {
 /// critical angle (always the case for `n ≥ 1`).
 #[inline]
 pub(crate) fn transmission_real(cos_iota: f64, n: f64) -> (f64, f64, f64) {
-    let sin2 = (1.0 - cos_iota * cos_iota).max(0.0);
-    let cos_t = (1.0 - sin2 / (n * n)).max(0.0).sqrt();
+    // cos²ι_t = 1 − sin²ι/n² = (n² − 1 + cos²ι)/n², in the form that keeps its precision
+    // at grazing incidence (for n = 1 the first form rounds cos ι = 1e-14 to cos ι_t = 0).
+    let cos_t = ((n * n - 1.0) + cos_iota * cos_iota).max(0.0).sqrt() / n;
     let t_s = 2.0 * cos_iota / (cos_iota + n * cos_t);
     let t_p = 2.0 * cos_iota / (n * cos_iota + cos_t);
     (t_s, t_p, cos_t)
