@@ -40,8 +40,15 @@ impl HenyeyGreenstein {
     #[inline]
     pub fn eval(&self, cos_theta: f64) -> f64 {
         let g = self.g;
-        let d = 1.0 + g * g - 2.0 * g * cos_theta;
-        (1.0 - g * g) / (4.0 * PI * d * d.sqrt())
+        // 1 + g² − 2g cos θ as a sum of non-negative terms: near the peak of a strongly
+        // asymmetric function (|g| → 1, cos θ → sign g) the direct form cancels to a few
+        // significant digits.
+        let d = if g >= 0.0 {
+            (1.0 - g) * (1.0 - g) + 2.0 * g * (1.0 - cos_theta)
+        } else {
+            (1.0 + g) * (1.0 + g) - 2.0 * g * (1.0 + cos_theta)
+        };
+        (1.0 - g) * (1.0 + g) / (4.0 * PI * d * d.sqrt())
     }
 }
 
