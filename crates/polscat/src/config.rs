@@ -72,9 +72,19 @@ impl Range {
     }
 }
 
+// Unbounded ranges, for parameters whose magnitude cannot overflow an evaluation.
+#[allow(dead_code)]
 const POSITIVE: Range = Range::new(0.0, true, f64::INFINITY, false);
+#[allow(dead_code)]
 const NONNEGATIVE: Range = Range::new(0.0, false, f64::INFINITY, false);
 const UNIT: Range = Range::new(0.0, false, 1.0, false);
+// Physical parameters are also bounded in magnitude, far beyond any paint or metal, so that
+// every accepted model evaluates without overflow (n³, 1/s², θn/Ω, … stay finite).
+const INDEX: Range = Range::new(1e-3, false, 1e3, false);
+const EXTINCTION: Range = Range::new(0.0, false, 1e3, false);
+const MULTIPLIER: Range = Range::new(0.0, false, 1e6, false);
+const SHADOW_ANGLE: Range = Range::new(1e-6, false, 1e6, false);
+const SLOPE_RMS: Range = Range::new(1e-6, false, 1e6, false);
 const ASYMMETRY: Range = Range::new(-1.0, true, 1.0, true);
 
 /// What values a parameter takes.
@@ -156,14 +166,14 @@ const WEIGHT: ParamSpec = p(
     "weight",
     "multiplier of this component in the incoherent sum",
     "",
-    ParamKind::Number(NONNEGATIVE),
+    ParamKind::Number(MULTIPLIER),
     Default::Number(1.0),
 );
 const N_REAL: ParamSpec = p(
     "n",
     "refractive index of the binder (real)",
     "",
-    ParamKind::Number(POSITIVE),
+    ParamKind::Number(INDEX),
     Default::Required,
 );
 const SLOPES: ParamSpec = p(
@@ -202,7 +212,7 @@ pub const SLOPE_PARAMS: &[ParamSpec] = &[
         "rms",
         "rms slope sqrt(<tan² θn>)",
         "",
-        ParamKind::Number(POSITIVE),
+        ParamKind::Number(SLOPE_RMS),
         Default::Required,
     ),
 ];
@@ -214,8 +224,8 @@ pub const COMPONENTS: &[ComponentSpec] = &[
         doc: "facet reflection (THEORY Sec. 7) or transmission BTDF (Sec. 8) by the rough exposed surface, no shadowing",
         modes: &[Mode::Reflection, Mode::Transmission],
         params: &[
-            p("n", "refractive index of the binder", "", ParamKind::Number(POSITIVE), Default::Required),
-            p("k", "extinction coefficient (reflection only; must be 0 in transmission)", "", ParamKind::Number(NONNEGATIVE), Default::Number(0.0)),
+            p("n", "refractive index of the binder", "", ParamKind::Number(INDEX), Default::Required),
+            p("k", "extinction coefficient (reflection only; must be 0 in transmission)", "", ParamKind::Number(EXTINCTION), Default::Number(0.0)),
             SLOPES,
             WEIGHT,
         ],
@@ -250,13 +260,13 @@ pub const COMPONENTS: &[ComponentSpec] = &[
         doc: "Maxwell-Beard engineering model: shadowed facet + Lambertian + volumetric terms (THEORY Sec. 10)",
         modes: &[Mode::Reflection],
         params: &[
-            p("n", "refractive index of the surface", "", ParamKind::Number(POSITIVE), Default::Required),
-            p("k", "extinction coefficient", "", ParamKind::Number(NONNEGATIVE), Default::Number(0.0)),
+            p("n", "refractive index of the surface", "", ParamKind::Number(INDEX), Default::Required),
+            p("k", "extinction coefficient", "", ParamKind::Number(EXTINCTION), Default::Number(0.0)),
             SLOPES,
-            p("omega", "shadowing parameter Omega", "rad", ParamKind::Number(POSITIVE), Default::Number(0.7)),
-            p("tau", "obscuration parameter tau", "rad", ParamKind::Number(POSITIVE), Default::Number(0.25)),
+            p("omega", "shadowing parameter Omega", "rad", ParamKind::Number(SHADOW_ANGLE), Default::Number(0.7)),
+            p("tau", "obscuration parameter tau", "rad", ParamKind::Number(SHADOW_ANGLE), Default::Number(0.25)),
             p("rho_d", "Lambertian reflectance term", "", ParamKind::Number(UNIT), Default::Number(0.0)),
-            p("rho_v", "volumetric term", "sr^-1", ParamKind::Number(NONNEGATIVE), Default::Number(0.0)),
+            p("rho_v", "volumetric term", "sr^-1", ParamKind::Number(MULTIPLIER), Default::Number(0.0)),
             WEIGHT,
         ],
     },
@@ -512,6 +522,12 @@ impl Reader<'_> {
                 return Err(self.err(key, format!("expected {what}, got {} ({v})", v.type_str())));
             }
         };
+        if !x.is_finite() {
+            return Err(self.err(
+                key,
+                format!("value {x} is not a finite number; valid: {}", range.describe(key)),
+            ));
+        }
         if !range.contains(x) {
             return Err(self.err(
                 key,
@@ -559,7 +575,7 @@ impl Reader<'_> {
             Some(v) => return Err(self.err("slopes.distribution", format!("expected a string, got {}", v.type_str()))),
         };
         let rms = match t.get("rms") {
-            None => return Err(self.err("slopes.rms", "missing (required; valid: rms > 0)".into())),
+            None => return Err(self.err("slopes.rms", "missing (required; valid: 0.000001 ≤ rms ≤ 1000000)".into())),
             Some(toml::Value::Float(x)) => *x,
             Some(toml::Value::Integer(i)) => *i as f64,
             Some(v) => {
@@ -569,6 +585,16 @@ impl Reader<'_> {
                 ))
             }
         };
+        let range = SLOPE_RMS;
+        if !range.contains(rms) {
+            return Err(self.err(
+                "slopes.rms",
+                format!(
+                    "value {rms} is out of range; valid: {}",
+                    range.describe("rms")
+                ),
+            ));
+        }
         SlopeDistribution::new(family, rms).map_err(|_| {
             self.err(
                 "slopes.rms",
