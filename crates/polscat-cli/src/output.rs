@@ -13,10 +13,13 @@ pub enum Format {
     Json,
 }
 
-/// Appends `x` in the shortest form that reads back to the same `f64`.
+/// Appends `x` in the shortest form that reads back to the same `f64` (`±0` as `0`).
 #[inline]
 pub fn push_f64(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
-    if x.is_finite() {
+    if x == 0.0 {
+        // Most elements of depolarizing models are exactly 0 (or −0, written as 0).
+        out.push('0');
+    } else if x.is_finite() {
         let s = buf.format_finite(x);
         out.push_str(s.strip_suffix(".0").unwrap_or(s));
     } else if x.is_nan() {
@@ -41,7 +44,9 @@ where
 {
     const CHUNK: usize = 2048;
     let stdout = std::io::stdout();
-    let mut w = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
+    // The formatted chunks are large, so a small buffer lets them go to stdout without
+    // another copy.
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, stdout.lock());
     match format {
         Format::Csv => writeln!(w, "{}", columns.join(","))?,
         Format::Json => write!(w, "[")?,

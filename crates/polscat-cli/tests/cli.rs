@@ -19,7 +19,10 @@ fn repo() -> PathBuf {
 }
 
 fn white() -> String {
-    repo().join("examples/white-paint.toml").display().to_string()
+    repo()
+        .join("examples/white-paint.toml")
+        .display()
+        .to_string()
 }
 
 fn red() -> String {
@@ -27,7 +30,11 @@ fn red() -> String {
 }
 
 fn reference(name: &str) -> String {
-    repo().join("crates/polscat/tests/reference").join(name).display().to_string()
+    repo()
+        .join("crates/polscat/tests/reference")
+        .join(name)
+        .display()
+        .to_string()
 }
 
 /// A file with the given contents in a fresh temporary directory (kept alive by the guard).
@@ -44,9 +51,18 @@ fn table(out: &Output) -> (Vec<String>, Vec<Vec<f64>>) {
     assert!(out.status.success(), "failed: {stderr}");
     let text = String::from_utf8(out.stdout.clone()).unwrap();
     let mut lines = text.lines();
-    let header = lines.next().expect("a header line").split(',').map(str::to_string).collect();
+    let header = lines
+        .next()
+        .expect("a header line")
+        .split(',')
+        .map(str::to_string)
+        .collect();
     let rows = lines
-        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap_or_else(|_| panic!("'{x}' in {l}"))).collect())
+        .map(|l| {
+            l.split(',')
+                .map(|x| x.parse::<f64>().unwrap_or_else(|_| panic!("'{x}' in {l}")))
+                .collect()
+        })
         .collect();
     (header, rows)
 }
@@ -55,7 +71,11 @@ fn table(out: &Output) -> (Vec<String>, Vec<Vec<f64>>) {
 fn fails(out: &Output, needles: &[&str]) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "succeeded; stderr: {stderr}");
-    assert!(out.stdout.is_empty(), "stdout not empty: {}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        out.stdout.is_empty(),
+        "stdout not empty: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     assert!(!stderr.contains("panicked"), "panic: {stderr}");
     assert!(!stderr.trim().is_empty(), "no message");
     for n in needles {
@@ -73,7 +93,14 @@ fn close(a: f64, b: f64) -> bool {
 
 #[test]
 fn scan_includes_stop_when_it_falls_on_the_grid() {
-    let (header, rows) = table(&polscat(&["eval", &white(), "--incidence", "30", "--scan", "-80:80:10"]));
+    let (header, rows) = table(&polscat(&[
+        "eval",
+        &white(),
+        "--incidence",
+        "30",
+        "--scan",
+        "-80:80:10",
+    ]));
     let mut want = vec!["theta_i".to_string(), "theta_s".into(), "phi_s".into()];
     want.extend(mueller_columns());
     assert_eq!(header, want);
@@ -81,26 +108,68 @@ fn scan_includes_stop_when_it_falls_on_the_grid() {
     // Negative signed angles are reported as evaluated: θs ≥ 0 at φs + 180°.
     assert_eq!(&rows[0][..3], &[30.0, 80.0, 180.0]);
     assert_eq!(&rows[16][..3], &[30.0, 80.0, 0.0]);
-    let (_, rows) = table(&polscat(&["eval", &white(), "--incidence", "30", "--scan", "0:10:3"]));
+    let (_, rows) = table(&polscat(&[
+        "eval",
+        &white(),
+        "--incidence",
+        "30",
+        "--scan",
+        "0:10:3",
+    ]));
     let ts: Vec<f64> = rows.iter().map(|r| r[1]).collect();
-    assert_eq!(ts, [0.0, 3.0, 6.0, 9.0], "STOP off the grid is not included");
-    let (_, rows) = table(&polscat(&["eval", &white(), "--incidence", "0", "--scan", "10:0:-5"]));
-    assert_eq!(rows.iter().map(|r| r[1]).collect::<Vec<_>>(), [10.0, 5.0, 0.0]);
-    let (_, rows) = table(&polscat(&["eval", &white(), "--incidence", "45", "--scan", "0:1:0.1"]));
+    assert_eq!(
+        ts,
+        [0.0, 3.0, 6.0, 9.0],
+        "STOP off the grid is not included"
+    );
+    let (_, rows) = table(&polscat(&[
+        "eval",
+        &white(),
+        "--incidence",
+        "0",
+        "--scan",
+        "10:0:-5",
+    ]));
+    assert_eq!(
+        rows.iter().map(|r| r[1]).collect::<Vec<_>>(),
+        [10.0, 5.0, 0.0]
+    );
+    let (_, rows) = table(&polscat(&[
+        "eval",
+        &white(),
+        "--incidence",
+        "45",
+        "--scan",
+        "0:1:0.1",
+    ]));
     assert_eq!(rows.len(), 11, "a decimal step still reaches STOP");
 }
 
 #[test]
 fn scan_values_are_the_library_values() {
     let model = load_model(Path::new(&red())).unwrap();
-    let (_, rows) = table(&polscat(&["eval", &red(), "--incidence", "20", "--scan", "-60:60:15", "--azimuth", "30"]));
+    let (_, rows) = table(&polscat(&[
+        "eval",
+        &red(),
+        "--incidence",
+        "20",
+        "--scan",
+        "-60:60:15",
+        "--azimuth",
+        "30",
+    ]));
     assert_eq!(rows.len(), 9);
     for r in &rows {
         assert_eq!(r[0], 20.0);
         let g = Geometry::from_degrees(r[0], r[1], r[2]).unwrap();
         let m = model.mueller(&g);
         for k in 0..16 {
-            assert!(close(r[3 + k], m[(k / 4, k % 4)]), "{r:?} m{k}: {} vs {}", r[3 + k], m[(k / 4, k % 4)]);
+            assert!(
+                close(r[3 + k], m[(k / 4, k % 4)]),
+                "{r:?} m{k}: {} vs {}",
+                r[3 + k],
+                m[(k / 4, k % 4)]
+            );
         }
     }
     // --azimuth moves the scan out of the plane: φs = 30° on the positive side, 210° on
@@ -112,15 +181,27 @@ fn scan_values_are_the_library_values() {
 #[test]
 fn geometry_file_columns_beyond_the_angles_are_ignored() {
     // A reference table, with its Mueller columns, passes as it is, and reproduces itself.
-    let (_, rows) = table(&polscat(&["eval", &reference("facet_gaussian.toml"), "--geometry", &reference("facet_gaussian.csv")]));
+    let (_, rows) = table(&polscat(&[
+        "eval",
+        &reference("facet_gaussian.toml"),
+        "--geometry",
+        &reference("facet_gaussian.csv"),
+    ]));
     let text = std::fs::read_to_string(reference("facet_gaussian.csv")).unwrap();
-    let want: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let want: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     assert_eq!(rows.len(), want.len());
     let top = want.iter().map(|r| r[3].abs()).fold(0.0, f64::max);
     for (got, want) in rows.iter().zip(&want) {
         assert_eq!(&got[..3], &want[..3]);
         for k in 3..19 {
-            assert!((got[k] - want[k]).abs() <= 1e-8 * want[3].abs().max(1e-10 * top), "{got:?}");
+            assert!(
+                (got[k] - want[k]).abs() <= 1e-8 * want[3].abs().max(1e-10 * top),
+                "{got:?}"
+            );
         }
     }
     // Columns in another order, extra columns, comments.
@@ -150,9 +231,25 @@ fn every_polarization_name_gives_the_stokes_vector_of_its_state() {
         ("unpolarized", [1.0, 0.0, 0.0, 0.0]),
         ("1,0.3,-0.4,0.5", [1.0, 0.3, -0.4, 0.5]),
     ] {
-        assert_eq!(name.parse::<Polarization>().unwrap().stokes().as_slice(), &stokes, "{name}");
-        let (header, rows) = table(&polscat(&["eval", &red(), "--incidence", "40", "--scan", "25:25:1", "--polarization", name]));
-        assert_eq!(header.join(","), "theta_i,theta_s,phi_s,I,Q,U,V,brdf,eta,dop,docp");
+        assert_eq!(
+            name.parse::<Polarization>().unwrap().stokes().as_slice(),
+            &stokes,
+            "{name}"
+        );
+        let (header, rows) = table(&polscat(&[
+            "eval",
+            &red(),
+            "--incidence",
+            "40",
+            "--scan",
+            "25:25:1",
+            "--polarization",
+            name,
+        ]));
+        assert_eq!(
+            header.join(","),
+            "theta_i,theta_s,phi_s,I,Q,U,V,brdf,eta,dop,docp"
+        );
         let r = &rows[0];
         let s = m * polscat::Stokes::from(stokes);
         for k in 0..4 {
@@ -167,13 +264,33 @@ fn every_polarization_name_gives_the_stokes_vector_of_its_state() {
 
 #[test]
 fn stderr_adds_standard_error_columns_that_are_zero_for_closed_forms() {
-    let (header, rows) = table(&polscat(&["eval", &red(), "--incidence", "10", "--scan", "0:40:20", "--stderr"]));
+    let (header, rows) = table(&polscat(&[
+        "eval",
+        &red(),
+        "--incidence",
+        "10",
+        "--scan",
+        "0:40:20",
+        "--stderr",
+    ]));
     let mut want = vec!["theta_i".to_string(), "theta_s".into(), "phi_s".into()];
     want.extend(mueller_columns());
     want.extend((0..16).map(|k| format!("se{}{}", k / 4, k % 4)));
     assert_eq!(header, want);
-    assert!(rows.iter().all(|r| r.len() == 35 && r[19..].iter().all(|&x| x == 0.0)));
-    let (header, rows) = table(&polscat(&["eval", &red(), "--incidence", "10", "--scan", "0:40:20", "--stderr", "--polarization", "45"]));
+    assert!(rows
+        .iter()
+        .all(|r| r.len() == 35 && r[19..].iter().all(|&x| x == 0.0)));
+    let (header, rows) = table(&polscat(&[
+        "eval",
+        &red(),
+        "--incidence",
+        "10",
+        "--scan",
+        "0:40:20",
+        "--stderr",
+        "--polarization",
+        "45",
+    ]));
     assert_eq!(
         header.join(","),
         "theta_i,theta_s,phi_s,I,Q,U,V,brdf,eta,dop,docp,I_se,Q_se,U_se,V_se,brdf_se,eta_se,dop_se,docp_se"
@@ -188,7 +305,10 @@ fn stderr_adds_standard_error_columns_that_are_zero_for_closed_forms() {
 #[test]
 fn json_output_holds_the_same_records_as_csv() {
     for extra in [&[][..], &["--polarization", "R", "--stderr"][..]] {
-        let mut args = vec!["eval", &*red(), "--incidence", "30", "--scan", "-30:30:30"].into_iter().map(String::from).collect::<Vec<_>>();
+        let mut args = vec!["eval", &*red(), "--incidence", "30", "--scan", "-30:30:30"]
+            .into_iter()
+            .map(String::from)
+            .collect::<Vec<_>>();
         args.extend(extra.iter().map(|s| s.to_string()));
         let argv: Vec<&str> = args.iter().map(String::as_str).collect();
         let (header, rows) = table(&polscat(&argv));
@@ -204,7 +324,9 @@ fn json_output_holds_the_same_records_as_csv() {
             assert_eq!(obj.len(), header.len());
             for (name, x) in header.iter().zip(row) {
                 // serde_json's default float parser may be 1 ulp off the shortest form.
-                let j = obj[name].as_f64().unwrap_or_else(|| panic!("{name} is not a number"));
+                let j = obj[name]
+                    .as_f64()
+                    .unwrap_or_else(|| panic!("{name} is not a number"));
                 assert!(close(j, *x), "{name}: {j} vs {x}");
             }
         }
@@ -217,9 +339,18 @@ fn models_lists_every_component_type_and_key() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     for c in COMPONENTS {
-        assert!(text.lines().any(|l| l == c.type_name), "type {} missing", c.type_name);
+        assert!(
+            text.lines().any(|l| l == c.type_name),
+            "type {} missing",
+            c.type_name
+        );
         for p in c.params {
-            assert!(text.contains(p.key) && text.contains(p.doc), "{}.{} missing", c.type_name, p.key);
+            assert!(
+                text.contains(p.key) && text.contains(p.doc),
+                "{}.{} missing",
+                c.type_name,
+                p.key
+            );
         }
     }
     for p in SLOPE_PARAMS {
@@ -227,29 +358,94 @@ fn models_lists_every_component_type_and_key() {
     }
     let out = polscat(&["models", "--format", "json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
-    let types: Vec<&str> = v["components"].as_array().unwrap().iter().map(|c| c["type"].as_str().unwrap()).collect();
-    assert_eq!(types, COMPONENTS.iter().map(|c| c.type_name).collect::<Vec<_>>());
+    let types: Vec<&str> = v["components"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["type"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        types,
+        COMPONENTS.iter().map(|c| c.type_name).collect::<Vec<_>>()
+    );
 }
 
 #[test]
 fn bad_arguments_are_errors_with_nothing_on_stdout() {
     let w = white();
     let cases: &[(&[&str], &[&str])] = &[
-        (&["--incidence", "90", "--scan", "0:10:5"], &["--incidence", "90"]),
-        (&["--incidence", "-1", "--scan", "0:10:5"], &["--incidence", "-1"]),
-        (&["--incidence", "120", "--scan", "0:10:5"], &["--incidence"]),
-        (&["--incidence", "nan", "--scan", "0:10:5"], &["--incidence"]),
-        (&["--incidence", "abc", "--scan", "0:10:5"], &["--incidence", "abc"]),
-        (&["--incidence", "10", "--scan", "0:10:0"], &["--scan", "STEP"]),
+        (
+            &["--incidence", "90", "--scan", "0:10:5"],
+            &["--incidence", "90"],
+        ),
+        (
+            &["--incidence", "-1", "--scan", "0:10:5"],
+            &["--incidence", "-1"],
+        ),
+        (
+            &["--incidence", "120", "--scan", "0:10:5"],
+            &["--incidence"],
+        ),
+        (
+            &["--incidence", "nan", "--scan", "0:10:5"],
+            &["--incidence"],
+        ),
+        (
+            &["--incidence", "abc", "--scan", "0:10:5"],
+            &["--incidence", "abc"],
+        ),
+        (
+            &["--incidence", "10", "--scan", "0:10:0"],
+            &["--scan", "STEP"],
+        ),
         (&["--incidence", "10", "--scan", "0:10"], &["--scan"]),
         (&["--incidence", "10", "--scan", "0:x:1"], &["--scan", "x"]),
         (&["--incidence", "10", "--scan", "0:10:-1"], &["--scan"]),
-        (&["--incidence", "10", "--scan", "0:100:10"], &["--scan", "100"]),
-        (&["--incidence", "10", "--scan", "0:10:5", "--azimuth", "east"], &["--azimuth", "east"]),
-        (&["--incidence", "10", "--scan", "0:10:5", "--polarization", "diagonal"], &["--polarization", "diagonal"]),
-        (&["--incidence", "10", "--scan", "0:10:5", "--polarization", "1,2,0,0"], &["--polarization"]),
-        (&["--incidence", "10", "--scan", "0:10:5", "--polarization", "1,0,0"], &["--polarization"]),
-        (&["--incidence", "10", "--scan", "0:10:5", "--format", "xml"], &["xml"]),
+        (
+            &["--incidence", "10", "--scan", "0:100:10"],
+            &["--scan", "100"],
+        ),
+        (
+            &["--incidence", "10", "--scan", "0:10:5", "--azimuth", "east"],
+            &["--azimuth", "east"],
+        ),
+        (
+            &[
+                "--incidence",
+                "10",
+                "--scan",
+                "0:10:5",
+                "--polarization",
+                "diagonal",
+            ],
+            &["--polarization", "diagonal"],
+        ),
+        (
+            &[
+                "--incidence",
+                "10",
+                "--scan",
+                "0:10:5",
+                "--polarization",
+                "1,2,0,0",
+            ],
+            &["--polarization"],
+        ),
+        (
+            &[
+                "--incidence",
+                "10",
+                "--scan",
+                "0:10:5",
+                "--polarization",
+                "1,0,0",
+            ],
+            &["--polarization"],
+        ),
+        (
+            &["--incidence", "10", "--scan", "0:10:5", "--format", "xml"],
+            &["xml"],
+        ),
         (&["--incidence", "10"], &["--scan"]),
         (&[], &["--geometry"]),
     ];
@@ -258,7 +454,17 @@ fn bad_arguments_are_errors_with_nothing_on_stdout() {
         argv.extend_from_slice(args);
         fails(&polscat(&argv), needles);
     }
-    fails(&polscat(&["eval", "no-such-model.toml", "--incidence", "10", "--scan", "0:10:5"]), &["no-such-model.toml"]);
+    fails(
+        &polscat(&[
+            "eval",
+            "no-such-model.toml",
+            "--incidence",
+            "10",
+            "--scan",
+            "0:10:5",
+        ]),
+        &["no-such-model.toml"],
+    );
     fails(&polscat(&["frobnicate"]), &["frobnicate"]);
 }
 
@@ -267,13 +473,31 @@ fn bad_geometry_files_are_errors_naming_file_line_and_column() {
     let w = white();
     let cases: &[(&str, &[&str])] = &[
         ("theta_i,theta_s\n10,20\n", &["phi_s", "missing"]),
-        ("theta_i,theta_s,phi_s\n10,NaN,0\n", &["line 2", "theta_s", "NaN"]),
-        ("theta_i,theta_s,phi_s\n10,20,0\n10,inf,0\n", &["line 3", "theta_s"]),
+        (
+            "theta_i,theta_s,phi_s\n10,NaN,0\n",
+            &["line 2", "theta_s", "NaN"],
+        ),
+        (
+            "theta_i,theta_s,phi_s\n10,20,0\n10,inf,0\n",
+            &["line 3", "theta_s"],
+        ),
         ("theta_i,theta_s,phi_s\n10,20\n", &["line"]),
-        ("theta_i,theta_s,phi_s\n10,,0\n", &["line 2", "theta_s", "empty"]),
-        ("theta_i,theta_s,phi_s\n10,x,0\n", &["line 2", "theta_s", "'x'"]),
-        ("theta_i,theta_s,phi_s\n90,20,0\n", &["line 2", "theta_i", "90"]),
-        ("theta_i,theta_s,phi_s\n10,95,0\n", &["line 2", "theta_s", "95"]),
+        (
+            "theta_i,theta_s,phi_s\n10,,0\n",
+            &["line 2", "theta_s", "empty"],
+        ),
+        (
+            "theta_i,theta_s,phi_s\n10,x,0\n",
+            &["line 2", "theta_s", "'x'"],
+        ),
+        (
+            "theta_i,theta_s,phi_s\n90,20,0\n",
+            &["line 2", "theta_i", "90"],
+        ),
+        (
+            "theta_i,theta_s,phi_s\n10,95,0\n",
+            &["line 2", "theta_s", "95"],
+        ),
         ("theta_i,theta_s,phi_s\n", &["no geometry rows"]),
         ("", &["theta_i"]),
     ];
@@ -283,12 +507,17 @@ fn bad_geometry_files_are_errors_naming_file_line_and_column() {
         n.push("bad.csv");
         fails(&polscat(&["eval", &w, "--geometry", &path]), &n);
     }
-    fails(&polscat(&["eval", &w, "--geometry", "no-such-geometry.csv"]), &["no-such-geometry.csv"]);
+    fails(
+        &polscat(&["eval", &w, "--geometry", "no-such-geometry.csv"]),
+        &["no-such-geometry.csv"],
+    );
 }
 
 #[test]
 fn every_model_file_error_names_the_file_component_and_key() {
-    let facet = |extra: &str| format!("[[component]]\ntype = \"facet\"\nn = 1.5\nslopes = {{ distribution = \"gaussian\", rms = 0.1 }}\n{extra}");
+    let facet = |extra: &str| {
+        format!("[[component]]\ntype = \"facet\"\nn = 1.5\nslopes = {{ distribution = \"gaussian\", rms = 0.1 }}\n{extra}")
+    };
     let cases: Vec<(String, Vec<&str>)> = vec![
         (facet("colour = 1\n"), vec!["component[0]", "colour", "unknown key"]),
         ("[[component]]\ntype = \"facet\"\nslopes = { distribution = \"gaussian\", rms = 0.1 }\n".into(), vec!["component[0]", "'n'", "missing"]),
@@ -329,6 +558,9 @@ fn every_model_file_error_names_the_file_component_and_key() {
         let (_dir, path) = file("paint.toml", text);
         let mut n = needles.clone();
         n.push("paint.toml");
-        fails(&polscat(&["eval", &path, "--incidence", "10", "--scan", "0:10:5"]), &n);
+        fails(
+            &polscat(&["eval", &path, "--incidence", "10", "--scan", "0:10:5"]),
+            &n,
+        );
     }
 }

@@ -525,7 +525,10 @@ impl Reader<'_> {
         if !x.is_finite() {
             return Err(self.err(
                 key,
-                format!("value {x} is not a finite number; valid: {}", range.describe(key)),
+                format!(
+                    "value {x} is not a finite number; valid: {}",
+                    range.describe(key)
+                ),
             ));
         }
         if !range.contains(x) {
@@ -575,7 +578,12 @@ impl Reader<'_> {
             Some(v) => return Err(self.err("slopes.distribution", format!("expected a string, got {}", v.type_str()))),
         };
         let rms = match t.get("rms") {
-            None => return Err(self.err("slopes.rms", "missing (required; valid: 0.000001 ≤ rms ≤ 1000000)".into())),
+            None => {
+                return Err(self.err(
+                    "slopes.rms",
+                    "missing (required; valid: 0.000001 ≤ rms ≤ 1000000)".into(),
+                ))
+            }
             Some(toml::Value::Float(x)) => *x,
             Some(toml::Value::Integer(i)) => *i as f64,
             Some(v) => {

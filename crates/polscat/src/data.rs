@@ -162,33 +162,51 @@ impl Table {
         Self::from_reader(file, origin)
     }
 
-    fn from_reader(reader: impl std::io::Read, origin: String) -> Result<Table, DataError> {
+    /// The header of a CSV stream, and the reader positioned at its first record.
+    fn open<R: std::io::Read>(
+        reader: R,
+        origin: String,
+    ) -> Result<(Table, csv::Reader<R>), DataError> {
         let mut rdr = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .trim(csv::Trim::All)
             .flexible(false)
+            .buffer_capacity(1 << 16)
             .from_reader(reader);
-        let err = |message: String| DataError {
-            origin: origin.clone(),
-            message,
+        let headers: Vec<String> = match rdr.headers() {
+            Ok(h) => h.iter().map(str::to_string).collect(),
+            Err(e) => {
+                return Err(DataError {
+                    origin,
+                    message: format!("cannot read the header: {e}"),
+                })
+            }
         };
-        let headers: Vec<String> = rdr
-            .headers()
-            .map_err(|e| err(format!("cannot read the header: {e}")))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let mut rows = Vec::new();
-        for rec in rdr.records() {
-            let rec = rec.map_err(|e| err(format!("{e}")))?;
-            let line = rec.position().map_or(0, |p| p.line());
-            rows.push((line, rec));
-        }
-        Ok(Table {
+        let table = Table {
             origin,
             headers,
-            rows,
-        })
+            rows: Vec::new(),
+        };
+        Ok((table, rdr))
+    }
+
+    /// Reads the next record into `rec`; `Ok(false)` at the end.
+    fn next_record<R: std::io::Read>(
+        &self,
+        rdr: &mut csv::Reader<R>,
+        rec: &mut csv::StringRecord,
+    ) -> Result<bool, DataError> {
+        rdr.read_record(rec).map_err(|e| self.err(format!("{e}")))
+    }
+
+    fn from_reader(reader: impl std::io::Read, origin: String) -> Result<Table, DataError> {
+        let (mut table, mut rdr) = Self::open(reader, origin)?;
+        let mut rec = csv::StringRecord::new();
+        while table.next_record(&mut rdr, &mut rec)? {
+            let line = rec.position().map_or(0, |p| p.line());
+            table.rows.push((line, rec.clone()));
+        }
+        Ok(table)
     }
 
     fn column(&self, name: &str) -> Option<usize> {
@@ -276,14 +294,20 @@ impl Table {
 /// [`DataError`] for an unreadable file, missing columns, or a cell that is not a finite
 /// number or is out of the angular domain (naming the line and column).
 pub fn read_geometries(path: &Path) -> Result<Vec<GeometryRow>, DataError> {
-    let table = Table::read(path)?;
+    let origin = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|e| DataError {
+        origin: origin.clone(),
+        message: format!("cannot read: {e}"),
+    })?;
+    // Streamed, one reused record: a geometry file may have millions of rows.
+    let (table, mut rdr) = Table::open(file, origin)?;
     let cols = table.geometry_columns()?;
-    let rows: Result<Vec<_>, _> = table
-        .rows
-        .iter()
-        .map(|(line, rec)| table.geometry(*line, rec, cols))
-        .collect();
-    let rows = rows?;
+    let mut rows = Vec::new();
+    let mut rec = csv::StringRecord::new();
+    while table.next_record(&mut rdr, &mut rec)? {
+        let line = rec.position().map_or(0, |p| p.line());
+        rows.push(table.geometry(line, &rec, cols)?);
+    }
     if rows.is_empty() {
         return Err(table.err("no geometry rows".into()));
     }

@@ -67,13 +67,18 @@ fn check_slopes(family: SlopeFamily, rms: f64) -> Result<(), String> {
         && (mean / want_mean - 1.0).abs() < 1e-12
         && (second / (rms * rms) - 1.0).abs() < 1e-12;
     if !ok {
-        return Err(format!("{family} rms {rms}: ∫P = {norm}, ⟨ζ⟩ = {mean} (want {want_mean}), ⟨ζ²⟩ = {second}"));
+        return Err(format!(
+            "{family} rms {rms}: ∫P = {norm}, ⟨ζ⟩ = {mean} (want {want_mean}), ⟨ζ²⟩ = {second}"
+        ));
     }
     // P is per unit d²ζ: the radial density is 2πζ P(ζ), and the CDF is its integral.
     for z in [0.3 * rms, rms, 2.5 * rms] {
         let cdf = integrate(|x| d.radial_density(x), 0.0, z, 16, 8);
         if (cdf - d.radial_cdf(z)).abs() > 1e-13 {
-            return Err(format!("{family} rms {rms}: CDF({z}) = {} vs ∫ = {cdf}", d.radial_cdf(z)));
+            return Err(format!(
+                "{family} rms {rms}: CDF({z}) = {} vs ∫ = {cdf}",
+                d.radial_cdf(z)
+            ));
         }
         if (d.radial_density(z) - 2.0 * PI * z * d.density(z)).abs() > 1e-12 * d.radial_density(z) {
             return Err(format!("{family}: radial density is not 2πζ P"));

@@ -24,7 +24,11 @@ fn hemispherical_reflectance(model: &Model, theta_i: f64) -> f64 {
         |ps| {
             integrate(
                 |ts| {
-                    let g = Geometry { theta_i, theta_s: ts, phi_s: ps };
+                    let g = Geometry {
+                        theta_i,
+                        theta_s: ts,
+                        phi_s: ps,
+                    };
                     model.mueller(&g)[(0, 0)] * ts.cos() * ts.sin()
                 },
                 0.0,

@@ -16,12 +16,28 @@ fn model(name: &'static str, text: String) -> Case {
 /// Models at the edges of their parameter ranges.
 fn extreme_cases() -> Vec<Case> {
     let mut v = Vec::new();
-    for (family, rms) in [("gaussian", 1e-4), ("exponential", 1e-4), ("gaussian", 10.0), ("exponential", 50.0)] {
+    for (family, rms) in [
+        ("gaussian", 1e-4),
+        ("exponential", 1e-4),
+        ("gaussian", 10.0),
+        ("exponential", 50.0),
+    ] {
         for n in [0.5, 1.0, 1.000001, 1.5, 10.0] {
             let slopes = format!("slopes = {{ distribution = \"{family}\", rms = {rms} }}");
-            v.push(model("facet", format!("[[component]]\ntype = \"facet\"\nn = {n}\n{slopes}\n")));
-            v.push(model("facet-absorbing", format!("[[component]]\ntype = \"facet\"\nn = {n}\nk = 8.0\n{slopes}\n")));
-            v.push(model("transmission", format!("mode = \"transmission\"\n[[component]]\ntype = \"facet\"\nn = {n}\n{slopes}\n")));
+            v.push(model(
+                "facet",
+                format!("[[component]]\ntype = \"facet\"\nn = {n}\n{slopes}\n"),
+            ));
+            v.push(model(
+                "facet-absorbing",
+                format!("[[component]]\ntype = \"facet\"\nn = {n}\nk = 8.0\n{slopes}\n"),
+            ));
+            v.push(model(
+                "transmission",
+                format!(
+                    "mode = \"transmission\"\n[[component]]\ntype = \"facet\"\nn = {n}\n{slopes}\n"
+                ),
+            ));
             v.push(model("maxwell-beard", format!("[[component]]\ntype = \"maxwell-beard\"\nn = {n}\n{slopes}\nomega = 0.01\ntau = 0.01\nrho_v = 1.0\n")));
         }
     }
@@ -34,7 +50,10 @@ fn extreme_cases() -> Vec<Case> {
     }
     for n in [0.5, 0.999, 1.0, 1.001, 1.5, 10.0] {
         for rho in [0.0, 1.0] {
-            v.push(model("diffuse", format!("[[component]]\ntype = \"diffuse\"\nn = {n}\nreflectance = {rho}\n")));
+            v.push(model(
+                "diffuse",
+                format!("[[component]]\ntype = \"diffuse\"\nn = {n}\nreflectance = {rho}\n"),
+            ));
         }
     }
     v
@@ -42,7 +61,19 @@ fn extreme_cases() -> Vec<Case> {
 
 /// Polar angles (degrees) at every edge: normal, near-normal, the critical angles of
 /// n = 0.5, 0.7 and 1/1.5, Brewster's angle of 1.5, and grazing.
-const POLAR: [f64; 11] = [0.0, 1e-9, 1e-3, 30.0, 41.810_314_895_778_6, 44.427_004, 56.309_932_474_020_215, 60.0, 89.999_999, 90.0 - 1e-12, 90.0];
+const POLAR: [f64; 11] = [
+    0.0,
+    1e-9,
+    1e-3,
+    30.0,
+    41.810_314_895_778_6,
+    44.427_004,
+    56.309_932_474_020_215,
+    60.0,
+    89.999_999,
+    90.0 - 1e-12,
+    90.0,
+];
 const AZIMUTH: [f64; 7] = [0.0, 1e-9, 90.0, 179.999_999, 180.0, 270.0, -180.0];
 
 fn assert_finite(case: &Case, g: &Geometry, what: &str) {
@@ -70,9 +101,21 @@ fn every_model_is_finite_at_every_edge_of_the_domain() {
                 }
             }
             // Specular and retro-reflection exactly.
-            assert_finite(case, &Geometry::from_degrees(ti, ti, 0.0).unwrap(), "specular");
-            assert_finite(case, &Geometry::from_degrees(ti, ti, 180.0).unwrap(), "retro");
-            assert_finite(case, &Geometry::from_degrees(ti, -ti, 0.0).unwrap(), "signed retro");
+            assert_finite(
+                case,
+                &Geometry::from_degrees(ti, ti, 0.0).unwrap(),
+                "specular",
+            );
+            assert_finite(
+                case,
+                &Geometry::from_degrees(ti, ti, 180.0).unwrap(),
+                "retro",
+            );
+            assert_finite(
+                case,
+                &Geometry::from_degrees(ti, -ti, 0.0).unwrap(),
+                "signed retro",
+            );
         }
     }
 }
@@ -87,9 +130,17 @@ fn narrow_slopes_give_a_finite_specular_peak() {
     .unwrap();
     for t in [0.0, 20.0, 60.0, 89.0] {
         let f = m.mueller(&Geometry::from_degrees(t, t, 0.0).unwrap());
-        assert!(f[(0, 0)].is_finite() && f[(0, 0)] > 1e5, "θ = {t}: {}", f[(0, 0)]);
+        assert!(
+            f[(0, 0)].is_finite() && f[(0, 0)] > 1e5,
+            "θ = {t}: {}",
+            f[(0, 0)]
+        );
         let off = m.mueller(&Geometry::from_degrees(t, t + 0.5, 0.0).unwrap());
-        assert!(off[(0, 0)] == 0.0 || off[(0, 0)] < 1e-100, "θ = {t}: {}", off[(0, 0)]);
+        assert!(
+            off[(0, 0)] == 0.0 || off[(0, 0)] < 1e-100,
+            "θ = {t}: {}",
+            off[(0, 0)]
+        );
     }
 }
 

@@ -82,6 +82,9 @@ fn grazing_incidence_reflects_everything() {
     // With r_p = (n cos ι − cos ι_t)/(n cos ι + cos ι_t), both amplitudes go to −1.
     for n in [0.3, 1.5, 4.0] {
         let f = fresnel_coefficients(0.0, real(n));
-        assert!((f.r_s + 1.0).norm() < 1e-15 && (f.r_p + 1.0).norm() < 1e-15, "n = {n}");
+        assert!(
+            (f.r_s + 1.0).norm() < 1e-15 && (f.r_p + 1.0).norm() < 1e-15,
+            "n = {n}"
+        );
     }
 }

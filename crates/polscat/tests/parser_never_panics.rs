@@ -26,13 +26,49 @@ const SEEDS: &[&str] = &[
 ];
 
 const TOKENS: &[&str] = &[
-    "0", "-0.0", "-1", "1", "1.5", "0.999999999", "1.0000001", "1e-320", "1e300", "1e400",
-    "nan", "+nan", "inf", "-inf", "+inf", "\"\"", "\"gaussian\"", "\"exponential\"",
-    "\"transmission\"", "\"reflection\"", "\"facet\"", "\"diffuse\"", "\"hg\"", "\"rayleigh-hg\"",
-    "true", "[]", "[1, 2]", "{}", "{ distribution = \"gaussian\" }", "{ rms = 0.1 }",
-    "{ distribution = \"exponential\", rms = inf }", "{ distribution = 1, rms = \"x\" }",
-    "1979-05-27", "0x10", "9223372036854775807", "-9223372036854775808", "'''x'''",
-    "\"\\u0000\"", "=", "[[component]]", "[component]", "[", "\"",
+    "0",
+    "-0.0",
+    "-1",
+    "1",
+    "1.5",
+    "0.999999999",
+    "1.0000001",
+    "1e-320",
+    "1e300",
+    "1e400",
+    "nan",
+    "+nan",
+    "inf",
+    "-inf",
+    "+inf",
+    "\"\"",
+    "\"gaussian\"",
+    "\"exponential\"",
+    "\"transmission\"",
+    "\"reflection\"",
+    "\"facet\"",
+    "\"diffuse\"",
+    "\"hg\"",
+    "\"rayleigh-hg\"",
+    "true",
+    "[]",
+    "[1, 2]",
+    "{}",
+    "{ distribution = \"gaussian\" }",
+    "{ rms = 0.1 }",
+    "{ distribution = \"exponential\", rms = inf }",
+    "{ distribution = 1, rms = \"x\" }",
+    "1979-05-27",
+    "0x10",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "'''x'''",
+    "\"\\u0000\"",
+    "=",
+    "[[component]]",
+    "[component]",
+    "[",
+    "\"",
 ];
 
 /// Every key a model file knows, and some it does not.
@@ -42,7 +78,18 @@ fn keys() -> Vec<String> {
         .flat_map(|c| c.params.iter().map(|p| p.key.to_string()))
         .chain(SLOPE_PARAMS.iter().map(|p| format!("slopes.{}", p.key)))
         .collect();
-    v.extend(["mode", "type", "component", "bogus", "slopes", "\"\"", "n.re"].map(String::from));
+    v.extend(
+        [
+            "mode",
+            "type",
+            "component",
+            "bogus",
+            "slopes",
+            "\"\"",
+            "n.re",
+        ]
+        .map(String::from),
+    );
     v
 }
 
@@ -63,7 +110,15 @@ fn mutation() -> impl Strategy<Value = Mutation> {
     prop_oneof![
         any.prop_map(Mutation::DeleteChar),
         any.prop_map(Mutation::DuplicateChar),
-        (any, prop::sample::select(&['=', '"', '[', ']', '{', '}', ',', '.', '-', '\n', '#', '0', '9', 'e', ' ', '\'', '\\', 'é'][..]))
+        (
+            any,
+            prop::sample::select(
+                &[
+                    '=', '"', '[', ']', '{', '}', ',', '.', '-', '\n', '#', '0', '9', 'e', ' ',
+                    '\'', '\\', 'é'
+                ][..]
+            )
+        )
             .prop_map(|(i, c)| Mutation::ReplaceChar(i, c)),
         any.prop_map(Mutation::DeleteLine),
         any.prop_map(Mutation::DuplicateLine),
@@ -124,20 +179,37 @@ fn apply(text: &str, m: &Mutation, keys: &[String]) -> String {
 fn check(text: &str) -> Result<(), TestCaseError> {
     match parse_model(text, "fuzz.toml") {
         Ok(model) => {
-            for (ti, ts, ps) in [(0.0, 0.0, 0.0), (30.0, 30.0, 0.0), (60.0, 10.0, 135.0), (89.0, 90.0, 180.0)] {
+            for (ti, ts, ps) in [
+                (0.0, 0.0, 0.0),
+                (30.0, 30.0, 0.0),
+                (60.0, 10.0, 135.0),
+                (89.0, 90.0, 180.0),
+            ] {
                 let m = model.mueller(&Geometry::from_degrees(ti, ts, ps).unwrap());
                 prop_assert!(
                     m.iter().all(|x| x.is_finite()),
                     "accepted model gives non-finite values at ({}, {}, {}):\n{}\n{:?}",
-                    ti, ts, ps, text, model
+                    ti,
+                    ts,
+                    ps,
+                    text,
+                    model
                 );
             }
         }
         Err(e) => {
             let msg = e.to_string();
-            prop_assert!(msg.starts_with("fuzz.toml: "), "error does not name the file: {}", msg);
+            prop_assert!(
+                msg.starts_with("fuzz.toml: "),
+                "error does not name the file: {}",
+                msg
+            );
             if let ConfigError::Invalid { key, .. } = &e {
-                prop_assert!(msg.contains(&format!("key '{key}'")), "error does not name the key: {}", msg);
+                prop_assert!(
+                    msg.contains(&format!("key '{key}'")),
+                    "error does not name the key: {}",
+                    msg
+                );
             }
         }
     }

@@ -27,7 +27,8 @@ fn every_reflection_model_is_reciprocal_on_a_grid() {
                     }
                     let g = Geometry::from_degrees(ti, ts, ps).unwrap();
                     let d = reciprocity_defect(&case.model, &g);
-                    if !(d <= worst.0) {
+                    // A NaN defect must be reported, so it replaces the worst too.
+                    if d.is_nan() || d > worst.0 {
                         worst = (d, [ti, ts, ps]);
                     }
                 }
@@ -50,7 +51,11 @@ fn retro_reflection_is_reciprocal() {
         for t in POLAR {
             let g = Geometry::from_degrees(t, t, 180.0).unwrap();
             let d = reciprocity_defect(&case.model, &g);
-            assert!(d <= TOLERANCE, "{}: defect {d:e} at retro θ = {t}", case.name);
+            assert!(
+                d <= TOLERANCE,
+                "{}: defect {d:e} at retro θ = {t}",
+                case.name
+            );
         }
     }
 }

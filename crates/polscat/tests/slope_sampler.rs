@@ -54,11 +54,17 @@ fn chi2(sampler: &SlopeDistribution, reference: &SlopeDistribution, seed: u64) -
 #[test]
 fn sampled_slopes_follow_the_slope_density() {
     let critical = chi2_critical((BINS - 1) as f64);
-    for (k, family) in [SlopeFamily::Gaussian, SlopeFamily::Exponential].into_iter().enumerate() {
+    for (k, family) in [SlopeFamily::Gaussian, SlopeFamily::Exponential]
+        .into_iter()
+        .enumerate()
+    {
         for (j, rms) in [0.05, 2.0].into_iter().enumerate() {
             let d = SlopeDistribution::new(family, rms).unwrap();
             let x = chi2(&d, &d, 11 + 2 * k as u64 + j as u64);
-            assert!(x < critical, "{family} rms {rms}: χ² = {x} ≥ {critical} (63 dof)");
+            assert!(
+                x < critical,
+                "{family} rms {rms}: χ² = {x} ≥ {critical} (63 dof)"
+            );
         }
     }
 }
@@ -92,7 +98,10 @@ fn sampled_slopes_have_the_stated_mean_square_slope() {
         }
         let mean = s1 / SAMPLES as f64;
         let se = ((s2 / SAMPLES as f64 - mean * mean) / SAMPLES as f64).sqrt();
-        assert!((mean - 0.49).abs() < 5.0 * se, "{family}: ⟨ζ²⟩ = {mean} ± {se}");
+        assert!(
+            (mean - 0.49).abs() < 5.0 * se,
+            "{family}: ⟨ζ²⟩ = {mean} ± {se}"
+        );
     }
 }
 
@@ -100,7 +109,11 @@ fn sampled_slopes_have_the_stated_mean_square_slope() {
 fn extreme_uniforms_give_finite_slopes() {
     for family in [SlopeFamily::Gaussian, SlopeFamily::Exponential] {
         let d = SlopeDistribution::new(family, 1e-4).unwrap();
-        for u in [[0.0, 0.0], [1.0 - f64::EPSILON / 2.0, 1.0 - f64::EPSILON / 2.0], [0.5, 0.0]] {
+        for u in [
+            [0.0, 0.0],
+            [1.0 - f64::EPSILON / 2.0, 1.0 - f64::EPSILON / 2.0],
+            [0.5, 0.0],
+        ] {
             let z = d.sample_slope(u);
             assert!(z.is_finite() && z >= 0.0, "{family} {u:?}: {z}");
         }

@@ -158,7 +158,9 @@ impl Facet {
             mueller_of_real_jones(&(a * r_s + b * r_p))
         } else {
             let fr = fresnel_coefficients(facet.cos_iota, self.n);
-            mueller_of_jones(&facet_jones(&k_i, &b_i, &k_s, &b_s, &normal, fr.r_s, fr.r_p))
+            mueller_of_jones(&facet_jones(
+                &k_i, &b_i, &k_s, &b_s, &normal, fr.r_s, fr.r_p,
+            ))
         };
         let c2 = normal.z * normal.z;
         let scale = self.slopes.density_of_tan2(facet.tan2) / (4.0 * c2 * c2 * cos_i * cos_s);

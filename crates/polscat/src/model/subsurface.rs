@@ -4,7 +4,9 @@
 use crate::geometry::Geometry;
 use crate::phase::{PhaseFunction, PhaseKind};
 use crate::polar::fresnel::transmission_real;
-use crate::polar::{internal_diffuse_reflectance, mueller_of_real_jones, Mueller, RealJones, SpBasis, Vec3};
+use crate::polar::{
+    internal_diffuse_reflectance, mueller_of_real_jones, Mueller, RealJones, SpBasis, Vec3,
+};
 use std::f64::consts::PI;
 
 /// Refraction of an external direction at polar angle `θ` into the binder, and the Fresnel

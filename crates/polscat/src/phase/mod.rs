@@ -1,8 +1,6 @@
 //! Phase functions of pigment scattering inside the binder (THEORY.md Sec. 3).
 
-use crate::polar::{
-    mueller_of_real_jones, Complex, Jones, Mueller, RealJones, SpBasis, Vec3,
-};
+use crate::polar::{mueller_of_real_jones, Complex, Jones, Mueller, RealJones, SpBasis, Vec3};
 use std::f64::consts::PI;
 
 /// The Henyey–Greenstein phase function, normalized to 1 over the sphere, with asymmetry

@@ -90,13 +90,22 @@ mod tests {
 
     #[test]
     fn basis_from_angles_equals_the_basis_of_the_direction() {
-        for (t, ph, up) in [(0.7, 2.1, true), (1.2, -0.4, false), (1e-13, 1.0, true), (0.0, 0.3, false), (1.5, 0.0, true)] {
+        for (t, ph, up) in [
+            (0.7, 2.1, true),
+            (1.2, -0.4, false),
+            (1e-13, 1.0, true),
+            (0.0, 0.3, false),
+            (1.5, 0.0, true),
+        ] {
             let (st, ct) = f64::sin_cos(t);
             let (sp, cp) = f64::sin_cos(ph);
             let k = Vec3::new(st * cp, st * sp, if up { ct } else { -ct });
             let a = SpBasis::of_angles(st, sp, cp, &k);
             let b = SpBasis::of(&k);
-            assert!((a.s - b.s).norm() < 1e-15 && (a.p - b.p).norm() < 1e-15, "{t} {ph} {up}");
+            assert!(
+                (a.s - b.s).norm() < 1e-15 && (a.p - b.p).norm() < 1e-15,
+                "{t} {ph} {up}"
+            );
         }
     }
 

@@ -148,7 +148,12 @@ pub fn integrate(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize, panels: usize
     let mut total = 0.0;
     for p in 0..panels {
         let mid = a + h * (p as f64 + 0.5);
-        total += rule.iter().map(|(x, w)| w * f(mid + 0.5 * h * x)).sum::<f64>() * 0.5 * h;
+        total += rule
+            .iter()
+            .map(|(x, w)| w * f(mid + 0.5 * h * x))
+            .sum::<f64>()
+            * 0.5
+            * h;
     }
     total
 }
@@ -166,7 +171,10 @@ pub fn any_geometry() -> impl Strategy<Value = Geometry> {
 }
 
 fn slopes() -> impl Strategy<Value = SlopeDistribution> {
-    (prop_oneof![Just(SlopeFamily::Gaussian), Just(SlopeFamily::Exponential)], -4.0..1.0f64)
+    (
+        prop_oneof![Just(SlopeFamily::Gaussian), Just(SlopeFamily::Exponential)],
+        -4.0..1.0f64,
+    )
         .prop_map(|(f, log_rms)| SlopeDistribution::new(f, 10f64.powf(log_rms)).unwrap())
 }
 
@@ -175,7 +183,12 @@ fn index() -> impl Strategy<Value = f64> {
 }
 
 fn asymmetry() -> impl Strategy<Value = f64> {
-    prop_oneof![-0.999999..0.999999f64, Just(0.999999), Just(-0.999999), Just(0.0)]
+    prop_oneof![
+        -0.999999..0.999999f64,
+        Just(0.999999),
+        Just(-0.999999),
+        Just(0.0)
+    ]
 }
 
 /// A random valid component of any reflection type.
@@ -184,15 +197,36 @@ pub fn reflection_component() -> impl Strategy<Value = Component> {
         (index(), prop_oneof![Just(0.0), 0.0..5.0f64], slopes())
             .prop_map(|(n, k, s)| Component::Facet(Facet::new(n, k, s))),
         (index(), asymmetry(), any::<bool>(), 0.0..=1.0f64).prop_map(|(n, g, hg, albedo)| {
-            let kind = if hg { PhaseKind::Hg } else { PhaseKind::RayleighHg };
-            let phase = PhaseFunction { hg: HenyeyGreenstein::new(g).unwrap(), kind };
+            let kind = if hg {
+                PhaseKind::Hg
+            } else {
+                PhaseKind::RayleighHg
+            };
+            let phase = PhaseFunction {
+                hg: HenyeyGreenstein::new(g).unwrap(),
+                kind,
+            };
             Component::SingleScatter(SingleScatter::new(n, phase, albedo))
         }),
         (index(), 0.0..=1.0f64).prop_map(|(n, rho)| Component::Diffuse(Diffuse::new(n, rho))),
         (0.0..=1.0f64).prop_map(|rho| Component::Lambertian(Lambertian::new(rho))),
-        (index(), 0.0..2.0f64, slopes(), 0.01..3.0f64, 0.01..3.0f64, 0.0..=1.0f64, 0.0..1.0f64)
+        (
+            index(),
+            0.0..2.0f64,
+            slopes(),
+            0.01..3.0f64,
+            0.01..3.0f64,
+            0.0..=1.0f64,
+            0.0..1.0f64
+        )
             .prop_map(|(n, k, s, omega, tau, rho_d, rho_v)| {
-                Component::MaxwellBeard(MaxwellBeard::new(Facet::new(n, k, s), omega, tau, rho_d, rho_v))
+                Component::MaxwellBeard(MaxwellBeard::new(
+                    Facet::new(n, k, s),
+                    omega,
+                    tau,
+                    rho_d,
+                    rho_v,
+                ))
             }),
     ]
 }
@@ -211,7 +245,10 @@ pub fn reflection_model() -> impl Strategy<Value = Model> {
 /// A random valid transmission model (facet, real index).
 pub fn transmission_model() -> impl Strategy<Value = Model> {
     (index(), slopes()).prop_map(|(n, s)| {
-        let w = Weighted { weight: 1.0, component: Component::Facet(Facet::new(n, 0.0, s)) };
+        let w = Weighted {
+            weight: 1.0,
+            component: Component::Facet(Facet::new(n, 0.0, s)),
+        };
         Model::new(Mode::Transmission, vec![w]).expect("facet transmits")
     })
 }
