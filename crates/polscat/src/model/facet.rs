@@ -42,11 +42,14 @@ impl ReflectingFacet {
         if len2 == 0.0 || h.z <= 0.0 {
             return None;
         }
-        let normal = h * (1.0 / len2.sqrt());
+        let len = len2.sqrt();
+        let normal = h * (1.0 / len);
         Some(ReflectingFacet {
             normal,
             cos_theta_n: normal.z,
-            cos_iota: (-k_i.dot(&normal)).clamp(0.0, 1.0),
+            // For unit k_i and its mirror image k_s, |k_s − k_i| = 2 cos ι: no dot
+            // product, and no cancellation at grazing local incidence.
+            cos_iota: (0.5 * len).min(1.0),
             tan2: (h.x * h.x + h.y * h.y) / (h.z * h.z),
         })
     }
@@ -59,7 +62,7 @@ pub(crate) fn local_s(k: &Vec3, normal: &Vec3, fallback: &Vec3) -> Vec3 {
     let c = k.cross(normal);
     let len = c.norm();
     if len > 1e-12 {
-        c / len
+        c * (1.0 / len)
     } else {
         *fallback
     }
