@@ -1,4 +1,4 @@
-//! Writing records as CSV or JSON, fast: rows are formatted in parallel chunks with `ryu`
+//! Writing records as CSV or JSON, fast: rows are formatted in parallel chunks with `zmij` (shortest round-trip)
 //! and written in order through one buffered writer.
 
 use rayon::prelude::*;
@@ -15,7 +15,7 @@ pub enum Format {
 
 /// Appends `x` in the shortest form that reads back to the same `f64` (`±0` as `0`).
 #[inline]
-pub fn push_f64(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
+pub fn push_f64(out: &mut String, buf: &mut zmij::Buffer, x: f64) {
     if x == 0.0 {
         // Most elements of depolarizing models are exactly 0 (or −0, written as 0).
         out.push('0');
@@ -61,7 +61,7 @@ where
             .into_par_iter()
             .map(|c| {
                 let mut s = String::with_capacity(CHUNK * columns.len() * 24);
-                let mut buf = ryu::Buffer::new();
+                let mut buf = zmij::Buffer::new();
                 let mut values = Vec::with_capacity(columns.len());
                 for i in c * CHUNK..((c + 1) * CHUNK).min(rows) {
                     values.clear();
