@@ -135,8 +135,9 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         &a.azimuth,
         a.geometry.as_deref(),
     )?;
-    let geometries: Vec<_> = rows.iter().map(|r| r.geometry).collect();
-    let estimates = model.estimate_many(&geometries);
+    // Each record is evaluated where it is formatted, in the parallel chunks of
+    // `write_table`: no table of estimates is held in memory.
+    let estimate = |i: usize| model.estimate(&rows[i].geometry);
 
     let mut columns: Vec<String> = ["theta_i", "theta_s", "phi_s"]
         .iter()
@@ -154,11 +155,14 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
             }
             write_table(&columns, rows.len(), a.format, |i, v| {
                 angles(i, v);
-                let e = &estimates[i];
                 // nalgebra is column-major; the output is row-major.
-                v.extend((0..16).map(|k| e.value[(k / 4, k % 4)]));
                 if a.stderr {
+                    let e = estimate(i);
+                    v.extend((0..16).map(|k| e.value[(k / 4, k % 4)]));
                     v.extend((0..16).map(|k| e.stderr[(k / 4, k % 4)]));
+                } else {
+                    let m = model.mueller(&rows[i].geometry);
+                    v.extend((0..16).map(|k| m[(k / 4, k % 4)]));
                 }
             })
         }
@@ -171,7 +175,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
             let s_in = pol.stokes();
             write_table(&columns, rows.len(), a.format, |i, v| {
                 angles(i, v);
-                let (s, se) = stokes_of(&estimates[i], &s_in);
+                let (s, se) = stokes_of(&estimate(i), &s_in);
                 let p = PolarizationParameters::of(&s);
                 v.extend(s.iter());
                 v.extend([p.brdf, p.eta, p.dop, p.docp]);

@@ -52,58 +52,72 @@ where
         Format::Json => write!(w, "[")?,
     }
     let chunks = rows.div_ceil(CHUNK);
-    // Format a few chunks at a time in parallel, then write them in order.
-    let batch = 4 * rayon::current_num_threads().max(1);
-    let mut start_chunk = 0;
-    while start_chunk < chunks {
-        let end_chunk = (start_chunk + batch).min(chunks);
-        let texts: Vec<String> = (start_chunk..end_chunk)
-            .into_par_iter()
-            .map(|c| {
-                let mut s = String::with_capacity(CHUNK * columns.len() * 24);
-                let mut buf = zmij::Buffer::new();
-                let mut values = Vec::with_capacity(columns.len());
-                for i in c * CHUNK..((c + 1) * CHUNK).min(rows) {
-                    values.clear();
-                    fill(i, &mut values);
-                    match format {
-                        Format::Csv => {
-                            for (k, v) in values.iter().enumerate() {
-                                if k > 0 {
-                                    s.push(',');
-                                }
-                                push_f64(&mut s, &mut buf, *v);
-                            }
-                            s.push('\n');
+    // Chunk `c` formatted as text (rows c·CHUNK …).
+    let format_chunk = |c: usize| -> String {
+        let mut s = String::with_capacity(CHUNK * columns.len() * 24);
+        let mut buf = zmij::Buffer::new();
+        let mut values = Vec::with_capacity(columns.len());
+        for i in c * CHUNK..((c + 1) * CHUNK).min(rows) {
+            values.clear();
+            fill(i, &mut values);
+            match format {
+                Format::Csv => {
+                    for (k, v) in values.iter().enumerate() {
+                        if k > 0 {
+                            s.push(',');
                         }
-                        Format::Json => {
-                            if i > 0 {
-                                s.push(',');
-                            }
-                            s.push_str("\n  {");
-                            for (k, (name, v)) in columns.iter().zip(&values).enumerate() {
-                                if k > 0 {
-                                    s.push_str(", ");
-                                }
-                                s.push('"');
-                                s.push_str(name);
-                                s.push_str("\": ");
-                                if v.is_finite() {
-                                    push_f64(&mut s, &mut buf, *v);
-                                } else {
-                                    s.push_str("null");
-                                }
-                            }
-                            s.push('}');
+                        push_f64(&mut s, &mut buf, *v);
+                    }
+                    s.push('\n');
+                }
+                Format::Json => {
+                    if i > 0 {
+                        s.push(',');
+                    }
+                    s.push_str("\n  {");
+                    for (k, (name, v)) in columns.iter().zip(&values).enumerate() {
+                        if k > 0 {
+                            s.push_str(", ");
+                        }
+                        s.push('"');
+                        s.push_str(name);
+                        s.push_str("\": ");
+                        if v.is_finite() {
+                            push_f64(&mut s, &mut buf, *v);
+                        } else {
+                            s.push_str("null");
                         }
                     }
+                    s.push('}');
                 }
-                s
-            })
-            .collect();
-        for t in texts {
-            w.write_all(t.as_bytes())?;
+            }
         }
+        s
+    };
+    // Batches of a few chunks are formatted in parallel while the previous batch is
+    // written, in order, by this thread.
+    let batch = 4 * rayon::current_num_threads().max(1);
+    let mut pending: Vec<String> = Vec::new();
+    let mut start_chunk = 0;
+    while start_chunk < chunks || !pending.is_empty() {
+        let end_chunk = (start_chunk + batch).min(chunks);
+        let (next, written) = std::thread::scope(|scope| {
+            let formatting = (start_chunk < end_chunk).then(|| {
+                scope.spawn(|| {
+                    (start_chunk..end_chunk)
+                        .into_par_iter()
+                        .map(format_chunk)
+                        .collect::<Vec<String>>()
+                })
+            });
+            let written = pending.iter().try_for_each(|t| w.write_all(t.as_bytes()));
+            let next = formatting.map_or_else(Vec::new, |h| {
+                h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+            });
+            (next, written)
+        });
+        written?;
+        pending = next;
         start_chunk = end_chunk;
     }
     if format == Format::Json {
