@@ -79,12 +79,13 @@ const POSITIVE: Range = Range::new(0.0, true, f64::INFINITY, false);
 const NONNEGATIVE: Range = Range::new(0.0, false, f64::INFINITY, false);
 const UNIT: Range = Range::new(0.0, false, 1.0, false);
 // Physical parameters are also bounded in magnitude, far beyond any paint or metal, so that
-// every accepted model evaluates without overflow (n³, 1/s², θn/Ω, … stay finite).
+// every accepted model evaluates without overflow (n³, 1/s², θn/Ω, 1/(1 − ρR) for a
+// lossless bulk, … stay finite).
 const INDEX: Range = Range::new(1e-3, false, 1e3, false);
 const EXTINCTION: Range = Range::new(0.0, false, 1e3, false);
 const MULTIPLIER: Range = Range::new(0.0, false, 1e6, false);
 const SHADOW_ANGLE: Range = Range::new(1e-6, false, 1e6, false);
-const SLOPE_RMS: Range = Range::new(1e-6, false, 1e6, false);
+const SLOPE_RMS: Range = Range::new(1e-12, false, 1e6, false);
 const ASYMMETRY: Range = Range::new(-1.0, true, 1.0, true);
 
 /// What values a parameter takes.
@@ -581,7 +582,7 @@ impl Reader<'_> {
             None => {
                 return Err(self.err(
                     "slopes.rms",
-                    "missing (required; valid: 0.000001 ≤ rms ≤ 1000000)".into(),
+                    "missing (required; valid: 0.000000000001 ≤ rms ≤ 1000000)".into(),
                 ))
             }
             Some(toml::Value::Float(x)) => *x,
