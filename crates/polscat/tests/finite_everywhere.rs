@@ -42,7 +42,12 @@ fn extreme_cases() -> Vec<Case> {
         }
     }
     // The ends of the accepted ranges (config.rs): every accepted model must evaluate.
-    for (n, k, rms, w) in [(1e-3, 0.0, 1e-12, 1e6), (1e3, 1e3, 1e-12, 1e6), (1e3, 0.0, 1e6, 1e6), (1e-3, 1e3, 1e6, 0.0)] {
+    for (n, k, rms, w) in [
+        (1e-3, 0.0, 1e-12, 1e6),
+        (1e3, 1e3, 1e-12, 1e6),
+        (1e3, 0.0, 1e6, 1e6),
+        (1e-3, 1e3, 1e6, 0.0),
+    ] {
         for family in ["gaussian", "exponential"] {
             let slopes = format!("slopes = {{ distribution = \"{family}\", rms = {rms:e} }}");
             v.push(model("facet-range-ends", format!("[[component]]\ntype = \"facet\"\nn = {n:e}\nk = {k:e}\n{slopes}\nweight = {w:e}\n")));
@@ -50,7 +55,12 @@ fn extreme_cases() -> Vec<Case> {
             v.push(model("maxwell-beard-range-ends", format!("[[component]]\ntype = \"maxwell-beard\"\nn = {n:e}\nk = {k:e}\n{slopes}\nomega = 1e-6\ntau = 1e6\nrho_v = 1e6\nweight = {w:e}\n")));
         }
         v.push(model("single-range-ends", format!("[[component]]\ntype = \"single-scatter\"\nn = {n:e}\ng = 0.9999999999\nweight = {w:e}\n")));
-        v.push(model("diffuse-range-ends", format!("[[component]]\ntype = \"diffuse\"\nn = {n:e}\nreflectance = 1\nweight = {w:e}\n")));
+        v.push(model(
+            "diffuse-range-ends",
+            format!(
+                "[[component]]\ntype = \"diffuse\"\nn = {n:e}\nreflectance = 1\nweight = {w:e}\n"
+            ),
+        ));
     }
     for g in [0.999999, -0.999999, 0.0] {
         for phase in ["rayleigh-hg", "hg"] {
