@@ -12,6 +12,8 @@ use std::time::Instant;
 
 const ROWS: usize = 200_000;
 const RUNS: usize = 7;
+/// Under `cargo test --benches` (no `--bench` flag): a smoke run of this size, once.
+const TEST_ROWS: usize = 2_000;
 
 const MODELS: &[(&str, &str)] = &[
     ("facet", "[[component]]\ntype = \"facet\"\nn = 1.5\nslopes = { distribution = \"gaussian\", rms = 0.3 }\n"),
@@ -33,9 +35,9 @@ fn children_cpu() -> f64 {
     t(u.ru_utime) + t(u.ru_stime)
 }
 
-/// `ROWS` geometries with θi, θs uniform in [0°, 85°) and φs in [0°, 360°), printed the
+/// `rows` geometries with θi, θs uniform in [0°, 85°) and φs in [0°, 360°), printed the
 /// way a measurement program would (6 decimals), from a fixed xorshift sequence.
-fn write_geometry(path: &std::path::Path) {
+fn write_geometry(path: &std::path::Path, rows: usize) {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     writeln!(f, "theta_i,theta_s,phi_s").unwrap();
     let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -45,7 +47,7 @@ fn write_geometry(path: &std::path::Path) {
         x ^= x << 17;
         (x >> 11) as f64 / (1u64 << 53) as f64
     };
-    for _ in 0..ROWS {
+    for _ in 0..rows {
         let (a, b, c) = (85.0 * uniform(), 85.0 * uniform(), 360.0 * uniform());
         writeln!(f, "{a:.6},{b:.6},{c:.6}").unwrap();
     }
@@ -54,17 +56,18 @@ fn write_geometry(path: &std::path::Path) {
 
 fn main() {
     // `cargo bench` passes harness flags such as `--bench`; a filter selects models.
-    let filter: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    // `cargo bench` passes `--bench`; without it (`cargo test --benches`) this is a smoke run.
+    let smoke = !args.iter().any(|a| a == "--bench");
+    let (rows, runs) = if smoke { (TEST_ROWS, 1) } else { (ROWS, RUNS) };
+    let filter: Vec<String> = args.into_iter().filter(|a| !a.starts_with("--")).collect();
     let exe = env!("CARGO_BIN_EXE_polscat");
     let dir = tempfile::tempdir().unwrap();
     let geometry = dir.path().join("geometry.csv");
-    write_geometry(&geometry);
+    write_geometry(&geometry, rows);
     let out_path = dir.path().join("out.csv");
     println!(
-        "polscat eval --geometry ({ROWS} rows), {} threads available; best / median wall time, CPU time of the median run",
+        "polscat eval --geometry ({rows} rows), {} threads available; best / median wall time, CPU time of the median run",
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     for (name, text) in MODELS {
@@ -73,7 +76,7 @@ fn main() {
         }
         let model = dir.path().join(format!("{name}.toml"));
         std::fs::write(&model, text).unwrap();
-        let mut runs: Vec<(f64, f64)> = (0..RUNS)
+        let mut times: Vec<(f64, f64)> = (0..runs)
             .map(|_| {
                 let out = std::fs::File::create(&out_path).unwrap();
                 let cpu0 = children_cpu();
@@ -92,15 +95,15 @@ fn main() {
             })
             .collect();
         let lines = std::fs::read_to_string(&out_path).unwrap().lines().count();
-        assert_eq!(lines, ROWS + 1, "{name}: output rows");
-        runs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let (best, median) = (runs[0].0, runs[RUNS / 2]);
+        assert_eq!(lines, rows + 1, "{name}: output rows");
+        times.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (best, median) = (times[0].0, times[runs / 2]);
         println!(
             "{name:<16} best {:>7.1} ms   median {:>7.1} ms   cpu {:>7.1} ms   ({:.0} ns/row wall)",
             best * 1e3,
             median.0 * 1e3,
             median.1 * 1e3,
-            median.0 * 1e9 / ROWS as f64
+            median.0 * 1e9 / rows as f64
         );
     }
 }

@@ -78,3 +78,16 @@ fn absorbing_white_paint_reflects_less_than_it_receives() {
         assert!(total < 1.0 - 1e-3 && total > 0.5, "θi = {deg}°: {total}");
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+
+    #[test]
+    fn lossless_white_paint_conserves_energy_for_every_index(n in 1.0001..4.0f64, deg in 0.0..89.99f64) {
+        let model = white_paint(n);
+        let theta_i = deg.to_radians();
+        let f = fresnel_coefficients(theta_i.cos(), Complex::new(n, 0.0));
+        let total = 0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr()) + hemispherical_reflectance(&model, theta_i);
+        proptest::prop_assert!((total - 1.0).abs() <= 1e-12, "n = {}, θi = {}°: 1 + {:e}", n, deg, total - 1.0);
+    }
+}
