@@ -136,7 +136,7 @@ fn write_csv(
     }
     s.push_str(&columns.join(","));
     s.push('\n');
-    let mut buf = ryu::Buffer::new();
+    let mut buf = zmij::Buffer::new();
     for r in rows {
         for (k, v) in r.iter().enumerate() {
             if k > 0 {

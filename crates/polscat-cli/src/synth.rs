@@ -71,7 +71,7 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
          theta_i,theta_s,phi_s,brdf,brdf_err,eta,eta_err,dop,dop_err,docp,docp_err\n",
         a.incidence, a.scan, a.seed
     );
-    let mut buf = ryu::Buffer::new();
+    let mut buf = zmij::Buffer::new();
     for (row, e) in rows.iter().zip(&estimates) {
         let s = e.value * pol.stokes();
         let i = s[0];

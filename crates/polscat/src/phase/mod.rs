@@ -1,6 +1,6 @@
 //! Phase functions of pigment scattering inside the binder (THEORY.md Sec. 3).
 
-use crate::polar::{mueller_of_jones, rotator, Complex, Jones, Mueller, SpBasis, Vec3};
+use crate::polar::{mueller_of_real_jones, Complex, Jones, Mueller, RealJones, SpBasis, Vec3};
 use std::f64::consts::PI;
 
 /// The Henyey–Greenstein phase function, normalized to 1 over the sphere, with asymmetry
@@ -38,8 +38,15 @@ impl HenyeyGreenstein {
     #[inline]
     pub fn eval(&self, cos_theta: f64) -> f64 {
         let g = self.g;
-        let d = 1.0 + g * g - 2.0 * g * cos_theta;
-        (1.0 - g * g) / (4.0 * PI * d * d.sqrt())
+        // 1 + g² − 2g cos θ as a sum of non-negative terms: near the peak of a strongly
+        // asymmetric function (|g| → 1, cos θ → sign g) the direct form cancels to a few
+        // significant digits.
+        let d = if g >= 0.0 {
+            (1.0 - g) * (1.0 - g) + 2.0 * g * (1.0 - cos_theta)
+        } else {
+            (1.0 + g) * (1.0 + g) - 2.0 * g * (1.0 + cos_theta)
+        };
+        (1.0 - g) * (1.0 + g) / (4.0 * PI * d * d.sqrt())
     }
 }
 
@@ -88,6 +95,18 @@ impl PhaseFunction {
     /// `π` it takes `ê = ŝ₁`.
     #[inline]
     pub fn rayleigh_jones(k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> (Jones, f64) {
+        let (j, c) = Self::rayleigh_jones_real(k1, b1, k2, b2);
+        (j.map(|x| Complex::new(x, 0.0)), c)
+    }
+
+    /// [`PhaseFunction::rayleigh_jones`] in real arithmetic (the matrix is real).
+    #[inline]
+    pub fn rayleigh_jones_real(
+        k1: &Vec3,
+        b1: &SpBasis,
+        k2: &Vec3,
+        b2: &SpBasis,
+    ) -> (RealJones, f64) {
         let cos_theta = k1.dot(k2).clamp(-1.0, 1.0);
         let cross = k1.cross(k2);
         let len = cross.norm();
@@ -96,15 +115,16 @@ impl PhaseFunction {
         let e = if len > 1e-9 { cross / len } else { b1.s };
         let pi1 = k1.cross(&e);
         let pi2 = k2.cross(&e);
-        let r_in = rotator(&e, &pi1, &b1.s, &b1.p);
-        let r_out = rotator(&b2.s, &b2.p, &e, &pi2);
-        let scat = Jones::new(
-            Complex::new(1.0, 0.0),
-            Complex::new(0.0, 0.0),
-            Complex::new(0.0, 0.0),
-            Complex::new(cos_theta, 0.0),
+        // R_in = [[ê·ŝ₁, ê·p̂₁], [π̂₁·ŝ₁, π̂₁·p̂₁]], R_out = [[ŝ₂·ê, ŝ₂·π̂₂], [p̂₂·ê, p̂₂·π̂₂]];
+        // R_out diag(1, cos θ) R_in.
+        let r_in = RealJones::new(e.dot(&b1.s), e.dot(&b1.p), pi1.dot(&b1.s), pi1.dot(&b1.p));
+        let r_out = RealJones::new(
+            b2.s.dot(&e),
+            b2.s.dot(&pi2) * cos_theta,
+            b2.p.dot(&e),
+            b2.p.dot(&pi2) * cos_theta,
         );
-        (r_out * scat * r_in, cos_theta)
+        (r_out * r_in, cos_theta)
     }
 
     /// The Mueller phase matrix (sr⁻¹) from `k₁` to `k₂` between their s/p bases.
@@ -113,8 +133,8 @@ impl PhaseFunction {
     pub fn mueller(&self, k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> Mueller {
         match self.kind {
             PhaseKind::RayleighHg => {
-                let (j, c) = Self::rayleigh_jones(k1, b1, k2, b2);
-                mueller_of_jones(&j) * (self.hg.eval(c) * 2.0 / (1.0 + c * c))
+                let (j, c) = Self::rayleigh_jones_real(k1, b1, k2, b2);
+                mueller_of_real_jones(&j) * (self.hg.eval(c) * 2.0 / (1.0 + c * c))
             }
             PhaseKind::Hg => {
                 let mut m = Mueller::zeros();
