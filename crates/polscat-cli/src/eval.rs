@@ -114,11 +114,33 @@ pub fn plan_geometries(
 }
 
 /// The scattered Stokes vector of incident light `s_in` and its standard error (elements
-/// of `F` taken as independent).
+/// of `F` taken as independent; [`polscat::Model::stokes_many`] does better for Monte
+/// Carlo models, and `eval` uses that).
+#[allow(dead_code)]
 pub fn stokes_of(e: &Estimate, s_in: &Stokes) -> (Stokes, Stokes) {
     let s = e.value * s_in;
     let var = e.stderr.component_mul(&e.stderr) * s_in.component_mul(s_in);
     (s, var.map(f64::sqrt))
+}
+
+/// A progress bar on stderr for Monte Carlo evaluations of `len` geometries, shown only
+/// when stderr is a terminal (hidden otherwise, so pipes and logs stay clean).
+pub fn progress_bar(model: &polscat::Model, len: usize) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !model.is_monte_carlo() || len < 2 || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(len as u64),
+        indicatif::ProgressDrawTarget::stderr_with_hz(10),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} geometries (eta {eta})",
+    ) {
+        bar.set_style(style);
+    }
+    bar.set_prefix("polscat eval");
+    bar
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
@@ -136,7 +158,15 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         a.geometry.as_deref(),
     )?;
     let geometries: Vec<_> = rows.iter().map(|r| r.geometry).collect();
-    let estimates = model.estimate_many(&geometries);
+    let bar = progress_bar(&model, geometries.len());
+    let tick = |k: usize| bar.inc(k as u64);
+    let s_in = polarization.map(|p| p.stokes());
+    // With a polarization the Stokes vectors (and their errors) are estimated directly.
+    let (estimates, stokes) = match &s_in {
+        None => (model.estimate_many_with_progress(&geometries, &tick), Vec::new()),
+        Some(s) => (Vec::new(), model.stokes_many(&geometries, s, &tick)),
+    };
+    bar.finish_and_clear();
 
     let mut columns: Vec<String> = ["theta_i", "theta_s", "phi_s"]
         .iter()
@@ -146,7 +176,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         let (ti, ts, ps) = rows[i].evaluated_degrees();
         v.extend([ti, ts, ps]);
     };
-    match polarization {
+    match s_in {
         None => {
             columns.extend((0..16).map(|k| format!("m{}{}", k / 4, k % 4)));
             if a.stderr {
@@ -162,16 +192,15 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
                 }
             })
         }
-        Some(pol) => {
+        Some(_) => {
             let names = ["I", "Q", "U", "V", "brdf", "eta", "dop", "docp"];
             columns.extend(names.iter().map(|s| s.to_string()));
             if a.stderr {
                 columns.extend(names.iter().map(|s| format!("{s}_se")));
             }
-            let s_in = pol.stokes();
             write_table(&columns, rows.len(), a.format, |i, v| {
                 angles(i, v);
-                let (s, se) = stokes_of(&estimates[i], &s_in);
+                let (s, se) = (stokes[i].value, stokes[i].stderr);
                 let p = PolarizationParameters::of(&s);
                 v.extend(s.iter());
                 v.extend([p.brdf, p.eta, p.dop, p.docp]);

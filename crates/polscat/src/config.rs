@@ -10,7 +10,8 @@
 
 use crate::geometry::Mode;
 use crate::model::{
-    Component, Diffuse, Facet, Lambertian, MaxwellBeard, Model, ModelError, SingleScatter, Weighted,
+    Component, Diffuse, Facet, Lambertian, MaxwellBeard, Model, ModelError, RoughSubsurface,
+    SingleScatter, Weighted, MAX_SAMPLES,
 };
 use crate::phase::{HenyeyGreenstein, PhaseFunction, PhaseKind};
 use crate::slope::{SlopeDistribution, SlopeFamily};
@@ -76,6 +77,9 @@ const POSITIVE: Range = Range::new(0.0, true, f64::INFINITY, false);
 const NONNEGATIVE: Range = Range::new(0.0, false, f64::INFINITY, false);
 const UNIT: Range = Range::new(0.0, false, 1.0, false);
 const ASYMMETRY: Range = Range::new(-1.0, true, 1.0, true);
+const SAMPLE_COUNT: Range = Range::new(1.0, false, MAX_SAMPLES as f64, false);
+/// Seeds are whole numbers that fit in 53 bits, so they survive a float round trip.
+const SEED: Range = Range::new(0.0, false, 9_007_199_254_740_992.0, false);
 
 /// What values a parameter takes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -257,6 +261,22 @@ pub const COMPONENTS: &[ComponentSpec] = &[
             p("tau", "obscuration parameter tau", "rad", ParamKind::Number(POSITIVE), Default::Number(0.25)),
             p("rho_d", "Lambertian reflectance term", "", ParamKind::Number(UNIT), Default::Number(0.0)),
             p("rho_v", "volumetric term", "sr^-1", ParamKind::Number(NONNEGATIVE), Default::Number(0.0)),
+            WEIGHT,
+        ],
+    },
+    ComponentSpec {
+        type_name: "rough-subsurface",
+        doc: "Monte Carlo single + diffuse volume scattering beneath the rough surface, light crossing it at two different facets (THEORY Sec. 9); add a facet component for the direct reflection",
+        modes: &[Mode::Reflection],
+        params: &[
+            N_REAL,
+            SLOPES,
+            G,
+            PHASE,
+            ALBEDO,
+            p("reflectance", "reflectance rho of the multiply scattering bulk", "", ParamKind::Number(UNIT), Default::Required),
+            p("samples", "facet-normal pairs per geometry", "", ParamKind::Integer(SAMPLE_COUNT), Default::Number(5000.0)),
+            p("seed", "random seed; the same seed gives the same result on any number of threads", "", ParamKind::Integer(SEED), Default::Number(1.0)),
             WEIGHT,
         ],
     },
@@ -682,6 +702,15 @@ fn read_component(
                 r.number("rho_v")?,
             ))
         }
+        "rough-subsurface" => Component::RoughSubsurface(RoughSubsurface::new(
+            r.number("n")?,
+            r.slopes()?,
+            r.phase()?,
+            r.number("albedo")?,
+            r.number("reflectance")?,
+            r.number("samples")? as usize,
+            r.number("seed")? as u64,
+        )),
         other => unreachable!("spec table and reader disagree on {other}"),
     };
     Ok(Weighted {

@@ -31,5 +31,5 @@ pub mod slope;
 
 pub use config::{load_model, parse_model, ConfigError};
 pub use geometry::{Geometry, GeometryError, Mode};
-pub use model::{Component, Estimate, Model, Weighted};
+pub use model::{Component, Estimate, Model, StokesEstimate, Weighted};
 pub use polar::{Mueller, Polarization, PolarizationParameters, Stokes};

@@ -7,14 +7,16 @@
 
 mod facet;
 mod maxwell_beard;
+mod rough_subsurface;
 mod subsurface;
 
 pub use facet::Facet;
 pub use maxwell_beard::MaxwellBeard;
+pub use rough_subsurface::{IncidentSide, RoughSubsurface, MAX_SAMPLES};
 pub use subsurface::{Diffuse, SingleScatter};
 
 use crate::geometry::{Geometry, Mode};
-use crate::polar::Mueller;
+use crate::polar::{Mueller, Stokes};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
@@ -71,6 +73,8 @@ pub enum Component {
     Lambertian(Lambertian),
     /// The Maxwell–Beard engineering model.
     MaxwellBeard(MaxwellBeard),
+    /// Volume scattering beneath the rough surface, by Monte Carlo (THEORY.md Sec. 9).
+    RoughSubsurface(RoughSubsurface),
 }
 
 impl Component {
@@ -82,6 +86,7 @@ impl Component {
             Component::Diffuse(_) => "diffuse",
             Component::Lambertian(_) => "lambertian",
             Component::MaxwellBeard(_) => "maxwell-beard",
+            Component::RoughSubsurface(_) => "rough-subsurface",
         }
     }
 
@@ -96,12 +101,16 @@ impl Component {
     /// The estimate at one geometry in a supported mode.
     #[inline]
     pub fn estimate(&self, g: &Geometry, mode: Mode) -> Estimate {
+        if let Component::RoughSubsurface(r) = self {
+            return r.estimate(g);
+        }
         Estimate::exact(match self {
             Component::Facet(f) => f.mueller(g, mode),
             Component::SingleScatter(s) => s.mueller(g),
             Component::Diffuse(d) => d.mueller(g),
             Component::Lambertian(l) => l.mueller(),
             Component::MaxwellBeard(m) => m.mueller(g),
+            Component::RoughSubsurface(_) => unreachable!("handled above"),
         })
     }
 }
@@ -195,10 +204,155 @@ impl Model {
 
     /// Estimates at many geometries, in parallel over all cores, in input order.
     pub fn estimate_many(&self, geometries: &[Geometry]) -> Vec<Estimate> {
+        self.estimate_many_with_progress(geometries, &|_| {})
+    }
+
+    /// Whether any component is a Monte Carlo estimate (so evaluation may take a while and
+    /// carries standard errors).
+    pub fn is_monte_carlo(&self) -> bool {
+        self.components
+            .iter()
+            .any(|w| matches!(w.component, Component::RoughSubsurface(_)))
+    }
+
+    /// [`Model::estimate_many`], calling `progress(k)` each time `k` more geometries are
+    /// done (from any thread; the counts add up to `geometries.len()`), for a front end's
+    /// progress display.
+    ///
+    /// Work shared by a scan is done once: the incident side of each Monte Carlo
+    /// component is drawn once per distinct angle of incidence. Results do not depend on
+    /// the number of threads.
+    pub fn estimate_many_with_progress(
+        &self,
+        geometries: &[Geometry],
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Vec<Estimate> {
+        if !self.is_monte_carlo() {
+            let out = geometries
+                .par_iter()
+                .with_min_len(256)
+                .map(|g| self.estimate(g))
+                .collect();
+            progress(geometries.len());
+            return out;
+        }
+        let prepared = self.prepare(geometries);
         geometries
             .par_iter()
-            .with_min_len(256)
-            .map(|g| self.estimate(g))
+            .with_max_len(1)
+            .map(|g| {
+                let e = self.estimate_prepared(g, &prepared);
+                progress(1);
+                e
+            })
             .collect()
+    }
+
+    /// The scattered Stokes vectors `F S_in` at many geometries, in input order, with the
+    /// standard error of each Stokes component. For Monte Carlo components the error is
+    /// taken over the per-pair Stokes vectors, so it accounts for the correlation of the
+    /// Mueller elements that a component combines (which adding the elements' errors in
+    /// quadrature would not). `progress` as in [`Model::estimate_many_with_progress`].
+    pub fn stokes_many(
+        &self,
+        geometries: &[Geometry],
+        s_in: &Stokes,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Vec<StokesEstimate> {
+        let prepared = self.prepare(geometries);
+        let mc = self.is_monte_carlo();
+        let out = geometries
+            .par_iter()
+            .with_min_len(if mc { 1 } else { 256 })
+            .with_max_len(if mc { 1 } else { usize::MAX })
+            .map(|g| {
+                let mut value = Stokes::zeros();
+                let mut var = Stokes::zeros();
+                for (index, w) in self.components.iter().enumerate() {
+                    let (s, se) = match (&w.component, prepared.side(index, g.theta_i)) {
+                        (Component::RoughSubsurface(r), Some(side)) => r.stokes_with(side, g, s_in),
+                        (c, _) => {
+                            let e = c.estimate(g, self.mode);
+                            (e.value * s_in, Stokes::zeros())
+                        }
+                    };
+                    value += s * w.weight;
+                    var += se.component_mul(&se) * (w.weight * w.weight);
+                }
+                if mc {
+                    progress(1);
+                }
+                StokesEstimate {
+                    value,
+                    stderr: var.map(f64::sqrt),
+                }
+            })
+            .collect();
+        if !mc {
+            progress(geometries.len());
+        }
+        out
+    }
+
+    /// Draws, for every Monte Carlo component, the incident side of each distinct angle of
+    /// incidence among `geometries`.
+    fn prepare(&self, geometries: &[Geometry]) -> Prepared {
+        let mut thetas: Vec<u64> = geometries.iter().map(|g| g.theta_i.to_bits()).collect();
+        thetas.sort_unstable();
+        thetas.dedup();
+        let sides = self
+            .components
+            .iter()
+            .map(|w| match &w.component {
+                Component::RoughSubsurface(r) => thetas
+                    .par_iter()
+                    .map(|&t| (t, r.incident_side(f64::from_bits(t))))
+                    .collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        Prepared { sides }
+    }
+
+    fn estimate_prepared(&self, g: &Geometry, prepared: &Prepared) -> Estimate {
+        let mut value = Mueller::zeros();
+        let mut var = Mueller::zeros();
+        for (index, w) in self.components.iter().enumerate() {
+            let e = match (&w.component, prepared.side(index, g.theta_i)) {
+                (Component::RoughSubsurface(r), Some(side)) => r.estimate_with(side, g),
+                (c, _) => c.estimate(g, self.mode),
+            };
+            value += e.value * w.weight;
+            var += e.stderr.component_mul(&e.stderr) * (w.weight * w.weight);
+        }
+        Estimate {
+            value,
+            stderr: var.map(f64::sqrt),
+        }
+    }
+}
+
+/// A scattered Stokes vector with the standard error of each component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StokesEstimate {
+    /// `F S_in` (Stokes radiance per unit incident irradiance, sr⁻¹).
+    pub value: Stokes,
+    /// The standard error of each component (sr⁻¹).
+    pub stderr: Stokes,
+}
+
+/// Incident sides drawn once for a batch of geometries: per component, sorted by the bits
+/// of `θi`.
+struct Prepared {
+    sides: Vec<Vec<(u64, IncidentSide)>>,
+}
+
+impl Prepared {
+    fn side(&self, component: usize, theta_i: f64) -> Option<&IncidentSide> {
+        let list = self.sides.get(component)?;
+        let bits = theta_i.to_bits();
+        list.binary_search_by_key(&bits, |(t, _)| *t)
+            .ok()
+            .map(|i| &list[i].1)
     }
 }

@@ -4,6 +4,10 @@
 //! slope density `P(ζ)` per unit `dζ_x dζ_y`, normalized to 1 over the slope plane, with
 //! mean-square slope `⟨ζ²⟩ = s²` (`s` = `rms`).
 
+mod visible;
+
+pub use visible::{normal_of_tilt, Proposal, VisibleSlopes};
+
 use std::f64::consts::PI;
 use std::fmt;
 

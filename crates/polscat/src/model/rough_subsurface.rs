@@ -1,0 +1,624 @@
+//! Volume scattering beneath a rough interface, by Monte Carlo (THEORY.md Sec. 9).
+//!
+//! Light enters the binder through one facet and leaves through another (the scattering is
+//! deep compared with the facet size), so for a pair of external directions the BRDF is an
+//! average over the two facets a ray meets on the way in and on the way out:
+//!
+//! ```text
+//! F_sub = E[ T₂ (V₁ + V₂) T₁ ] / (n² c₂),
+//! V₁ = ω R_out P(k_i'→k_s') R_in · c₂/(c₁ + c₂),    V₂ = ρ/π · c₂ · D/(1 − ρR),
+//! ```
+//!
+//! the facet normals `n̂₁`, `n̂₂` drawn exactly from the projected-area densities of `k_i`
+//! and `k_s` ([`crate::slope::VisibleSlopes`]), `T₁`, `T₂` the Mueller transmittances through
+//! them in the global s/p bases, `c₁ = |k_i'·ẑ|`, `c₂ = k_s'·ẑ`. The `c₂` of `V₁`, `V₂`
+//! cancels the `1/c₂`, so a pair contributes `T₂ [ω P/(c₁+c₂) + ρ D/(π(1−ρR))] T₁ / n²`.
+//!
+//! # How it is computed
+//!
+//! * Below the critical angle every Fresnel transmission amplitude is real, so each
+//!   crossing is a *real* 2×2 Jones matrix scaled to carry the power transmittance
+//!   (amplitudes `t·sqrt(n cos ι_t / cos ι)`), the single-scattering term is the Mueller
+//!   matrix of the real product `J₂ R_out diag(1, cos θ) R_in J₁`, and the six elements that
+//!   need a retardance (`m03, m13, m23, m30, m31, m32`) are exactly zero.
+//! * The depolarizing terms (`ρ`, and the whole phase function for `phase = "hg"`) are the
+//!   outer product of the first column of `T₂` and the first row of `T₁`.
+//! * The incident side (facet, refraction, `T₁`) does not depend on the scattered direction:
+//!   it is drawn once per angle of incidence ([`IncidentSide`]) and shared by every
+//!   scattered direction of a scan.
+//! * Randomness: the incident side of `θi` is one PCG64 stream keyed by `(seed, θi)`; the
+//!   exit side of each geometry one stream keyed by `(seed, θi, θs, φs)`. A geometry is
+//!   evaluated start to end on one thread, so results are bit-identical whatever the
+//!   number of threads, and the same whether a geometry is evaluated alone or in a scan.
+//! * Standard errors come from the sample variance of the per-pair values, pairs being
+//!   independent and identically distributed (a pair's incident and exit facets are drawn
+//!   from independent streams).
+
+use super::facet::facet_jones;
+use super::Estimate;
+use crate::geometry::{Geometry, Mode};
+use crate::phase::{PhaseFunction, PhaseKind};
+use crate::polar::{internal_diffuse_reflectance, Complex, Mueller, SpBasis, Stokes, Vec3};
+use crate::slope::{normal_of_tilt, SlopeDistribution, VisibleSlopes};
+use rand::Rng;
+use rand_pcg::Pcg64;
+use std::f64::consts::PI;
+
+/// The largest number of facet pairs per geometry a model may ask for (the incident side
+/// of each angle of incidence is held in memory, ~150 bytes a sample).
+pub const MAX_SAMPLES: usize = 2_000_000;
+
+/// Single and totally diffuse volume scattering beneath a rough binder surface, by Monte
+/// Carlo over the facets the light crosses (THEORY.md Sec. 9, without the direct facet
+/// reflection, which is [`super::Facet`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoughSubsurface {
+    n: f64,
+    slopes: SlopeDistribution,
+    phase: PhaseFunction,
+    albedo: f64,
+    reflectance: f64,
+    samples: usize,
+    seed: u64,
+    /// `ρ/(π(1 − ρR) n²)`, with `R` of THEORY.md Sec. 5.
+    diffuse_factor: f64,
+    /// `ω/n²`.
+    single_factor: f64,
+}
+
+/// A real 2×2 Jones matrix `[[a, b], [c, d]]`, row-major.
+type RealJones = [f64; 4];
+
+#[inline]
+fn mul(x: &RealJones, y: &RealJones) -> RealJones {
+    [
+        x[0] * y[0] + x[1] * y[2],
+        x[0] * y[1] + x[1] * y[3],
+        x[2] * y[0] + x[3] * y[2],
+        x[2] * y[1] + x[3] * y[3],
+    ]
+}
+
+/// The ten elements a real Jones matrix (or a depolarizing block) can make non-zero, in the
+/// order `m00 m01 m02 m10 m11 m12 m20 m21 m22 m33`.
+type Block = [f64; 10];
+
+/// Where each [`Block`] entry sits in the Mueller matrix.
+const BLOCK_INDEX: [(usize, usize); 10] = [
+    (0, 0),
+    (0, 1),
+    (0, 2),
+    (1, 0),
+    (1, 1),
+    (1, 2),
+    (2, 0),
+    (2, 1),
+    (2, 2),
+    (3, 3),
+];
+
+/// `M(J)` of a real Jones matrix (THEORY.md Sec. 1), restricted to the elements that can be
+/// non-zero, scaled by `scale`.
+#[inline]
+fn block_of_real_jones(j: &RealJones, scale: f64) -> Block {
+    let [a, b, c, d] = *j;
+    let h = 0.5 * scale;
+    let (aa, bb, cc, dd) = (a * a, b * b, c * c, d * d);
+    [
+        h * (aa + bb + cc + dd),
+        h * (aa - bb + cc - dd),
+        scale * (a * b + c * d),
+        h * (aa + bb - cc - dd),
+        h * (aa - bb - cc + dd),
+        scale * (a * b - c * d),
+        scale * (a * c + b * d),
+        scale * (a * c - b * d),
+        scale * (a * d + b * c),
+        scale * (a * d - b * c),
+    ]
+}
+
+/// One crossing of the rough interface by a ray, with its power-normalized Jones matrix.
+#[derive(Clone, Copy, Debug)]
+struct Crossing {
+    /// The internal direction (downward for the incident side, upward for the exit side).
+    k: Vec3,
+    /// Its s/p basis.
+    basis: SpBasis,
+    /// The Jones matrix between the global s/p bases of the external and internal rays (in
+    /// the direction light travels), scaled so that `M(J)` is the Mueller transmittance.
+    jones: RealJones,
+    /// `|k·ẑ|`, the depth cosine `c₁` or `c₂`.
+    cos_z: f64,
+    /// The first row (incident side) or column (exit side) of `M(J)`, entries 0–2 (the
+    /// fourth is zero): how a depolarizing interior couples to the crossing.
+    intensity: [f64; 3],
+}
+
+/// Refracts the unit direction `k`, travelling towards a facet of unit normal `normal` with
+/// `cos ι = −k·n̂ > 0`, into a medium of relative index `n ≥ 1` (vector Snell law); returns
+/// the refracted direction and `cos ι_t`.
+#[inline]
+fn refract(k: &Vec3, normal: &Vec3, cos_i: f64, n: f64) -> (Vec3, f64) {
+    let sin2_t = (1.0 - cos_i * cos_i).max(0.0) / (n * n);
+    let cos_t = (1.0 - sin2_t).max(0.0).sqrt();
+    (k / n + normal * (cos_i / n - cos_t), cos_t)
+}
+
+/// Fresnel transmission amplitudes from air at local angle `ι`, scaled by
+/// `sqrt(n cos ι_t / cos ι)` so that `M(J)` of the crossing is its power transmittance
+/// (THEORY.md Sec. 1, "Energy"); written without the division so that grazing facets
+/// (`cos ι → 0`) transmit nothing instead of `0/0`.
+#[inline]
+fn power_amplitudes(cos_i: f64, cos_t: f64, n: f64) -> (f64, f64) {
+    let num = 2.0 * (n * cos_t * cos_i).sqrt();
+    (num / (cos_i + n * cos_t), num / (n * cos_i + cos_t))
+}
+
+#[inline]
+fn real_part(j: &crate::polar::Jones) -> RealJones {
+    [j[(0, 0)].re, j[(0, 1)].re, j[(1, 0)].re, j[(1, 1)].re]
+}
+
+/// The incident side of one angle of incidence: the crossings of `samples` incident rays,
+/// drawn once and shared by every scattered direction (THEORY.md Sec. 9 steps 1–2).
+#[derive(Clone, Debug)]
+pub struct IncidentSide {
+    theta_i: f64,
+    /// `None` where the refracted ray points up (the pair contributes nothing).
+    crossings: Vec<Option<Crossing>>,
+}
+
+impl IncidentSide {
+    /// The angle of incidence (radians) it was drawn for.
+    pub fn theta_i(&self) -> f64 {
+        self.theta_i
+    }
+}
+
+/// Mixes words into a 128-bit PCG state (SplitMix64 finalizer on a running hash), so that
+/// nearby seeds and angles give unrelated streams.
+fn stream(words: &[u64]) -> Pcg64 {
+    fn mix(mut z: u64) -> u64 {
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    let mut h1 = 0x9e37_79b9_7f4a_7c15u64;
+    let mut h2 = 0x6a09_e667_f3bc_c909u64;
+    for &w in words {
+        h1 = mix(h1 ^ w);
+        h2 = mix(h2.wrapping_add(w).wrapping_add(0x9e37_79b9_7f4a_7c15));
+    }
+    let state = ((mix(h1) as u128) << 64) | mix(h2 ^ h1) as u128;
+    let inc = ((mix(h2) as u128) << 64) | mix(h1.rotate_left(17)) as u128;
+    Pcg64::new(state, inc)
+}
+
+/// Accumulates per-pair values and their squares.
+#[derive(Clone, Copy, Debug)]
+struct Moments<const K: usize> {
+    sum: [f64; K],
+    sum_sq: [f64; K],
+}
+
+impl<const K: usize> Moments<K> {
+    fn new() -> Self {
+        Moments {
+            sum: [0.0; K],
+            sum_sq: [0.0; K],
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, v: &[f64; K]) {
+        for k in 0..K {
+            self.sum[k] += v[k];
+            self.sum_sq[k] += v[k] * v[k];
+        }
+    }
+
+    /// The means and their standard errors over `n` pairs.
+    fn mean_and_stderr(&self, n: usize) -> ([f64; K], [f64; K]) {
+        let nf = n as f64;
+        let mut mean = [0.0; K];
+        let mut se = [0.0; K];
+        for k in 0..K {
+            mean[k] = self.sum[k] / nf;
+            if n > 1 {
+                let var = (self.sum_sq[k] - self.sum[k] * mean[k]).max(0.0) / (nf - 1.0);
+                se[k] = (var / nf).sqrt();
+            }
+        }
+        (mean, se)
+    }
+}
+
+impl RoughSubsurface {
+    /// The Monte Carlo model of THEORY.md Sec. 9 for a binder of real index `n > 0` with the
+    /// given surface slopes, pigment phase function and single-scattering albedo
+    /// `ω ∈ [0, 1]`, a multiply-scattering bulk of reflectance `ρ ∈ [0, 1]`, `samples ≥ 1`
+    /// facet pairs per geometry and a random `seed`. Ranges are validated by the
+    /// model-file reader; `samples` is clamped to `1..=MAX_SAMPLES`.
+    pub fn new(
+        n: f64,
+        slopes: SlopeDistribution,
+        phase: PhaseFunction,
+        albedo: f64,
+        reflectance: f64,
+        samples: usize,
+        seed: u64,
+    ) -> Self {
+        let r = internal_diffuse_reflectance(n);
+        RoughSubsurface {
+            n,
+            slopes,
+            phase,
+            albedo,
+            reflectance,
+            samples: samples.clamp(1, MAX_SAMPLES),
+            seed,
+            diffuse_factor: reflectance / (PI * (1.0 - reflectance * r) * n * n),
+            single_factor: albedo / (n * n),
+        }
+    }
+
+    /// The binder index.
+    pub fn index(&self) -> f64 {
+        self.n
+    }
+
+    /// The slope distribution of the surface.
+    pub fn slopes(&self) -> &SlopeDistribution {
+        &self.slopes
+    }
+
+    /// Facet pairs per geometry.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    /// The random seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The same model with another seed (for independent replicates).
+    pub fn with_seed(&self, seed: u64) -> Self {
+        RoughSubsurface {
+            seed,
+            ..self.clone()
+        }
+    }
+
+    /// The same model with another number of pairs per geometry.
+    pub fn with_samples(&self, samples: usize) -> Self {
+        RoughSubsurface {
+            samples: samples.clamp(1, MAX_SAMPLES),
+            ..self.clone()
+        }
+    }
+
+    /// Draws the incident side for angle of incidence `theta_i` (radians): one facet seen by
+    /// `k_i` per pair, the refracted ray and its transmittance (THEORY.md Sec. 9, steps 1–2).
+    pub fn incident_side(&self, theta_i: f64) -> IncidentSide {
+        let k_i = Geometry {
+            theta_i,
+            theta_s: 0.0,
+            phi_s: 0.0,
+        }
+        .k_incident();
+        let b_i = SpBasis::of(&k_i);
+        let visible = VisibleSlopes::incident(self.slopes, &k_i);
+        let mut rng = stream(&[self.seed, 0x1c1d_e47, theta_i.to_bits()]);
+        let n = self.n;
+        let crossings = (0..self.samples)
+            .map(|_| {
+                let normal = normal_of_tilt(visible.sample(|| rng.gen::<f64>()));
+                let cos_i = (-k_i.dot(&normal)).clamp(0.0, 1.0);
+                let (k_t, cos_t) = refract(&k_i, &normal, cos_i, n);
+                if k_t.z >= 0.0 {
+                    return None;
+                }
+                let k_t = k_t.normalize();
+                let b_t = SpBasis::of(&k_t);
+                let (a_s, a_p) = power_amplitudes(cos_i, cos_t, n);
+                let jones = real_part(&facet_jones(
+                    &k_i,
+                    &b_i,
+                    &k_t,
+                    &b_t,
+                    &normal,
+                    Complex::new(a_s, 0.0),
+                    Complex::new(a_p, 0.0),
+                ));
+                // First row of M(J): ½(a²+b²+c²+d²), ½(a²−b²+c²−d²), ab+cd.
+                let [a, b, c, d] = jones;
+                let intensity = [
+                    0.5 * (a * a + b * b + c * c + d * d),
+                    0.5 * (a * a - b * b + c * c - d * d),
+                    a * b + c * d,
+                ];
+                Some(Crossing {
+                    k: k_t,
+                    basis: b_t,
+                    jones,
+                    cos_z: -k_t.z,
+                    intensity,
+                })
+            })
+            .collect();
+        IncidentSide {
+            theta_i,
+            crossings,
+        }
+    }
+
+    /// One exit crossing for the scattered direction `k_s`: a facet seen by `k_s`, the
+    /// internal direction it refracts into `k_s`, and the transmittance binder → air
+    /// (THEORY.md Sec. 9, step 3); `None` when that internal direction points down.
+    #[inline]
+    fn exit_crossing(
+        &self,
+        visible: &VisibleSlopes,
+        k_s: &Vec3,
+        b_s: &SpBasis,
+        rng: &mut Pcg64,
+    ) -> Option<Crossing> {
+        let n = self.n;
+        let normal = normal_of_tilt(visible.sample(|| rng.gen::<f64>()));
+        let cos_a = k_s.dot(&normal).clamp(0.0, 1.0);
+        // The reverse ray −k_s refracts into the binder along −k_s'.
+        let (back, cos_b) = refract(&-k_s, &normal, cos_a, n);
+        if back.z >= 0.0 {
+            return None;
+        }
+        let k_in = -back.normalize();
+        let b_in = SpBasis::of(&k_in);
+        // Binder → air with the air-side coefficients and factor n cos ι_b / cos ι_a: the
+        // same power-normalized amplitudes as the way in (THEORY.md Sec. 9, step 3).
+        let (a_s, a_p) = power_amplitudes(cos_a, cos_b, n);
+        let jones = real_part(&facet_jones(
+            &k_in,
+            &b_in,
+            k_s,
+            b_s,
+            &normal,
+            Complex::new(a_s, 0.0),
+            Complex::new(a_p, 0.0),
+        ));
+        // First column of M(J): ½(a²+b²+c²+d²), ½(a²+b²−c²−d²), ac+bd.
+        let [a, b, c, d] = jones;
+        let intensity = [
+            0.5 * (a * a + b * b + c * c + d * d),
+            0.5 * (a * a + b * b - c * c - d * d),
+            a * c + b * d,
+        ];
+        Some(Crossing {
+            k: k_in,
+            basis: b_in,
+            jones,
+            cos_z: k_in.z,
+            intensity,
+        })
+    }
+
+    /// The contribution of one pair, `T₂ [ω P/(c₁+c₂) + ρ D/(π(1−ρR))] T₁ / n²`
+    /// (THEORY.md Sec. 9, steps 4–5), as the ten elements that can be non-zero.
+    #[inline]
+    fn pair(&self, inc: &Crossing, out: &Crossing) -> Block {
+        let depth = 1.0 / (inc.cos_z + out.cos_z);
+        let (k1, k2) = (&inc.k, &out.k);
+        let cos_theta = k1.dot(k2).clamp(-1.0, 1.0);
+        let p_hg = self.phase.hg.eval(cos_theta);
+        let mut block;
+        let depolarized;
+        match self.phase.kind {
+            PhaseKind::RayleighHg => {
+                // R_out diag(1, cos θ) R_in in the scattering-plane basis ê = unit(k₁ × k₂).
+                let cross = k1.cross(k2);
+                let len = cross.norm();
+                let e = if len > 1e-9 {
+                    cross / len
+                } else {
+                    inc.basis.s
+                };
+                let pi1 = k1.cross(&e);
+                let pi2 = k2.cross(&e);
+                let (b1, b2) = (&inc.basis, &out.basis);
+                let r_in = [e.dot(&b1.s), e.dot(&b1.p), pi1.dot(&b1.s), pi1.dot(&b1.p)];
+                let r_out = [
+                    b2.s.dot(&e),
+                    b2.s.dot(&pi2),
+                    b2.p.dot(&e),
+                    b2.p.dot(&pi2),
+                ];
+                let inner = [r_in[0], r_in[1], r_in[2] * cos_theta, r_in[3] * cos_theta];
+                let j = mul(&out.jones, &mul(&mul(&r_out, &inner), &inc.jones));
+                let scale =
+                    self.single_factor * p_hg * 2.0 / (1.0 + cos_theta * cos_theta) * depth;
+                block = block_of_real_jones(&j, scale);
+                depolarized = self.diffuse_factor;
+            }
+            PhaseKind::Hg => {
+                block = [0.0; 10];
+                depolarized = self.diffuse_factor + self.single_factor * p_hg * depth;
+            }
+        }
+        if depolarized != 0.0 {
+            let (c, r) = (&out.intensity, &inc.intensity);
+            for a in 0..3 {
+                for b in 0..3 {
+                    block[3 * a + b] += depolarized * c[a] * r[b];
+                }
+            }
+        }
+        block
+    }
+
+    /// Runs the pairs of one geometry through `visit`, with the incident side drawn for its
+    /// angle of incidence.
+    fn for_each_pair(&self, side: &IncidentSide, g: &Geometry, mut visit: impl FnMut(&Block)) {
+        debug_assert_eq!(side.theta_i.to_bits(), g.theta_i.to_bits());
+        let k_s = g.k_scattered(Mode::Reflection);
+        let b_s = SpBasis::of(&k_s);
+        let visible = VisibleSlopes::exiting(self.slopes, &k_s);
+        let mut rng = stream(&[
+            self.seed,
+            0xe417,
+            g.theta_i.to_bits(),
+            g.theta_s.to_bits(),
+            g.phi_s.to_bits(),
+        ]);
+        for inc in &side.crossings {
+            // Every pair draws its exit facet, so the streams do not depend on which
+            // incident rays were lost.
+            let out = self.exit_crossing(&visible, &k_s, &b_s, &mut rng);
+            if let (Some(inc), Some(out)) = (inc, out) {
+                visit(&self.pair(inc, &out));
+            }
+        }
+    }
+
+    /// The estimate at one geometry using a precomputed incident side for `g.theta_i`
+    /// (see [`RoughSubsurface::incident_side`]): the mean over the pairs and the standard
+    /// error of every element (zero for the six elements that are exactly zero).
+    pub fn estimate_with(&self, side: &IncidentSide, g: &Geometry) -> Estimate {
+        let mut m = Moments::<10>::new();
+        self.for_each_pair(side, g, |b| m.add(b));
+        let (mean, se) = m.mean_and_stderr(side.crossings.len());
+        let mut value = Mueller::zeros();
+        let mut stderr = Mueller::zeros();
+        for (k, &(r, c)) in BLOCK_INDEX.iter().enumerate() {
+            value[(r, c)] = mean[k];
+            stderr[(r, c)] = se[k];
+        }
+        Estimate { value, stderr }
+    }
+
+    /// The estimate at one geometry (draws the incident side itself).
+    pub fn estimate(&self, g: &Geometry) -> Estimate {
+        self.estimate_with(&self.incident_side(g.theta_i), g)
+    }
+
+    /// The scattered Stokes vector `F S` for incident Stokes `s_in` at one geometry, with
+    /// the standard error of each Stokes component taken over the pairs — so the
+    /// correlations between the Mueller elements a component combines are accounted for.
+    pub fn stokes_with(&self, side: &IncidentSide, g: &Geometry, s_in: &Stokes) -> (Stokes, Stokes) {
+        let mut m = Moments::<4>::new();
+        self.for_each_pair(side, g, |b| {
+            let s = [
+                b[0] * s_in[0] + b[1] * s_in[1] + b[2] * s_in[2],
+                b[3] * s_in[0] + b[4] * s_in[1] + b[5] * s_in[2],
+                b[6] * s_in[0] + b[7] * s_in[1] + b[8] * s_in[2],
+                b[9] * s_in[3],
+            ];
+            m.add(&s);
+        });
+        let (mean, se) = m.mean_and_stderr(side.crossings.len());
+        (Stokes::from(mean), Stokes::from(se))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::phase::HenyeyGreenstein;
+    use crate::polar::{mueller_of_jones, Jones};
+    use crate::slope::SlopeFamily;
+
+    fn carc() -> RoughSubsurface {
+        RoughSubsurface::new(
+            1.5,
+            SlopeDistribution::new(SlopeFamily::Exponential, 2.0).unwrap(),
+            PhaseFunction {
+                hg: HenyeyGreenstein::new(0.3).unwrap(),
+                kind: PhaseKind::RayleighHg,
+            },
+            1.0,
+            0.05,
+            2000,
+            1,
+        )
+    }
+
+    #[test]
+    fn real_jones_block_equals_the_general_mueller_map() {
+        let j = [0.3, -0.7, 0.45, 0.9];
+        let full = mueller_of_jones(&Jones::new(
+            Complex::new(j[0], 0.0),
+            Complex::new(j[1], 0.0),
+            Complex::new(j[2], 0.0),
+            Complex::new(j[3], 0.0),
+        ));
+        let block = block_of_real_jones(&j, 1.0);
+        let mut m = Mueller::zeros();
+        for (k, &(r, c)) in BLOCK_INDEX.iter().enumerate() {
+            m[(r, c)] = block[k];
+        }
+        assert!((m - full).abs().max() < 1e-15, "{m}\n{full}");
+    }
+
+    #[test]
+    fn pair_contribution_equals_the_product_of_mueller_matrices() {
+        // T₂ V T₁ / (n² c₂) written with the general Mueller algebra of the phase function.
+        let model = carc();
+        let side = model.incident_side(1.0);
+        let g = Geometry {
+            theta_i: 1.0,
+            theta_s: 0.4,
+            phi_s: 2.0,
+        };
+        let k_s = g.k_scattered(Mode::Reflection);
+        let b_s = SpBasis::of(&k_s);
+        let visible = VisibleSlopes::exiting(model.slopes, &k_s);
+        let mut rng = stream(&[9]);
+        let to_jones = |j: &RealJones| {
+            Jones::new(
+                Complex::new(j[0], 0.0),
+                Complex::new(j[1], 0.0),
+                Complex::new(j[2], 0.0),
+                Complex::new(j[3], 0.0),
+            )
+        };
+        let mut checked = 0;
+        for inc in side.crossings.iter().flatten().take(50) {
+            let Some(out) = model.exit_crossing(&visible, &k_s, &b_s, &mut rng) else {
+                continue;
+            };
+            let t1 = mueller_of_jones(&to_jones(&inc.jones));
+            let t2 = mueller_of_jones(&to_jones(&out.jones));
+            let p = model
+                .phase
+                .mueller(&inc.k, &inc.basis, &out.k, &out.basis);
+            let (c1, c2) = (inc.cos_z, out.cos_z);
+            let mut d = Mueller::zeros();
+            d[(0, 0)] = 1.0;
+            let v = p * (model.albedo * c2 / (c1 + c2))
+                + d * (model.reflectance / PI * c2
+                    / (1.0 - model.reflectance * internal_diffuse_reflectance(1.5)));
+            let expect = t2 * v * t1 / (1.5 * 1.5 * c2);
+            let block = model.pair(inc, &out);
+            let mut got = Mueller::zeros();
+            for (k, &(r, c)) in BLOCK_INDEX.iter().enumerate() {
+                got[(r, c)] = block[k];
+            }
+            assert!(
+                (got - expect).abs().max() < 1e-13 * expect.abs().max(),
+                "{got}\n{expect}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 20);
+    }
+
+    #[test]
+    fn streams_of_different_keys_differ() {
+        let a: u64 = stream(&[1, 2]).gen();
+        let b: u64 = stream(&[1, 3]).gen();
+        let c: u64 = stream(&[2, 2]).gen();
+        assert!(a != b && a != c && b != c);
+        let a2: u64 = stream(&[1, 2]).gen();
+        assert_eq!(a, a2);
+    }
+}

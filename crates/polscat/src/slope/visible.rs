@@ -1,0 +1,421 @@
+//! Facet normals *seen by a ray*: the projected-area density of THEORY.md Sec. 9 step 1.
+//!
+//! A facet is described by its tilt vector `t = (t_x, t_y)`, the horizontal part of its
+//! (unnormalized) normal `(t_x, t_y, 1)`: `|t| = tan θn = ζ`. For points uniform on the mean
+//! plane `t` follows the slope density `P(|t|)` (Sec. 6). A ray meets facet class `t` in
+//! proportion to its projected area, `P(ζ) sec θn max(0, cos ι)`; since
+//! `sec θn cos ι = μ + a·t` is affine in `t` (below), the density of the facets seen is
+//!
+//! ```text
+//! w(t) = P(|t|) · max(0, μ + a·t) / Z,      Z = ∫ P(|t|) max(0, μ + a·t) d²t,
+//! ```
+//!
+//! with, for a ray travelling along `k` *towards* the surface, `μ = −k_z` and `a = −k⊥`
+//! (`cos ι = −k·n̂`), and for a ray leaving it along `k` (the exit side), `μ = k_z`,
+//! `a = k⊥` (`cos ι = k·n̂`). `Z = cos θ (1 + Λ)` is the projected area per unit mean-plane
+//! area (Smith's `Λ`, without the shadowing that Sec. 9 leaves out).
+//!
+//! # Exact sampling
+//!
+//! [`VisibleSlopes::propose`] draws from the mixture proposal
+//! `q(t) ∝ P(|t|) (μ + σ |u|)`, where `σ = |a|` and `u = t·â`: with probability
+//! `μ/(μ + σ m₁)` (`m₁ = E_P|u| = 2⟨ζ⟩/π`) from `P` itself, otherwise from `P |u| / m₁`,
+//! whose polar form separates into a radial law `∝ ζ² P(ζ)` and an azimuth law
+//! `∝ |cos α|`. Since `max(0, μ + σu) ≤ μ + σ|u|`, accepting with probability
+//! `max(0, μ + σu)/(μ + σ|u|)` leaves exactly `w`. The acceptance rate is
+//! `Z/(μ + σ m₁) ≥ 1/3` (it is 1 at normal incidence and → ½ at grazing), so a sample costs
+//! at most three proposals on average. The proposal is a pure function of its uniforms,
+//! in the manner of pbrt's samplers; [`VisibleSlopes::sample`] runs the rejection loop on
+//! any source of uniforms.
+
+use super::{SlopeDistribution, SlopeFamily, SQRT6};
+use crate::polar::fresnel::gauss_legendre;
+use crate::polar::Vec3;
+use std::f64::consts::{FRAC_2_PI, PI, TAU};
+
+/// The projected-area density of the facets seen by one ray direction (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VisibleSlopes {
+    slopes: SlopeDistribution,
+    /// `μ = |k_z|`, the cosine of the ray's polar angle.
+    mu: f64,
+    /// `σ = |a| = sin θ`.
+    sigma: f64,
+    /// Unit horizontal direction `â` in which facets face the ray (`(1, 0)` when `σ = 0`).
+    dir: [f64; 2],
+    /// Probability of drawing the proposal from `P` rather than from `P|u|/m₁`.
+    p_plain: f64,
+}
+
+/// One proposal of [`VisibleSlopes::propose`]: a tilt vector and the probability of
+/// accepting it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Proposal {
+    /// The tilt vector `t` (horizontal part of the normal `(t_x, t_y, 1)`).
+    pub tilt: [f64; 2],
+    /// `max(0, μ + a·t)/(μ + σ|u|) ∈ [0, 1]`.
+    pub accept: f64,
+}
+
+impl VisibleSlopes {
+    /// The facets seen by a ray travelling along the unit vector `k` towards the surface
+    /// (`k_z < 0`, an incident ray): `cos ι = −k·n̂`.
+    pub fn incident(slopes: SlopeDistribution, k: &Vec3) -> Self {
+        Self::with(slopes, -k.z, [-k.x, -k.y])
+    }
+
+    /// The facets seen by a ray leaving the surface along the unit vector `k` (`k_z > 0`,
+    /// the exit side): `cos ι = k·n̂`.
+    pub fn exiting(slopes: SlopeDistribution, k: &Vec3) -> Self {
+        Self::with(slopes, k.z, [k.x, k.y])
+    }
+
+    fn with(slopes: SlopeDistribution, mu: f64, a: [f64; 2]) -> Self {
+        let mu = mu.max(0.0);
+        let sigma = a[0].hypot(a[1]);
+        let dir = if sigma > 0.0 {
+            [a[0] / sigma, a[1] / sigma]
+        } else {
+            [1.0, 0.0]
+        };
+        let m1 = FRAC_2_PI * slopes.mean_slope();
+        let denom = mu + sigma * m1;
+        let p_plain = if denom > 0.0 { mu / denom } else { 1.0 };
+        VisibleSlopes {
+            slopes,
+            mu,
+            sigma,
+            dir,
+            p_plain,
+        }
+    }
+
+    /// `sec θn cos ι = μ + a·t` for tilt `t` (negative when the facet faces away).
+    #[inline]
+    pub fn projected_cosine(&self, tilt: [f64; 2]) -> f64 {
+        self.mu + self.sigma * (tilt[0] * self.dir[0] + tilt[1] * self.dir[1])
+    }
+
+    /// The normalization `Z = ∫ P max(0, μ + a·t) d²t = cos θ (1 + Λ)`: the area of the
+    /// surface projected on the plane normal to the ray, per unit mean-plane area.
+    ///
+    /// `Z = μ + σ E_P[(u − μ/σ)₊]`, the expectation taken in polar form as a 1-D integral
+    /// `∫_b^∞ P(ζ) ζ · 2(sqrt(ζ² − b²) − b acos(b/ζ)) dζ` (`b = μ/σ`), by Gauss–Legendre
+    /// quadrature in `x = sqrt(ζ − b)` (which removes the square-root edge); error < 1e-12.
+    pub fn normalization(&self) -> f64 {
+        if self.sigma == 0.0 {
+            return self.mu;
+        }
+        let b = self.mu / self.sigma;
+        let s = self.slopes.rms();
+        let integrand = |x: f64| {
+            let zeta = b + x * x;
+            if zeta <= 0.0 {
+                return 0.0;
+            }
+            let chord = (x * x * (zeta + b)).sqrt() - b * (b / zeta).min(1.0).acos();
+            self.slopes.density(zeta) * zeta * 2.0 * chord * 2.0 * x
+        };
+        // The density has decayed below 1e-17 of its peak 40 rms slopes out.
+        let x_max = (40.0 * s).sqrt();
+        let panels = 16;
+        let h = x_max / panels as f64;
+        let tail: f64 = (0..panels)
+            .map(|i| gauss_legendre(integrand, h * i as f64, h * (i + 1) as f64))
+            .sum();
+        self.mu + self.sigma * tail
+    }
+
+    /// The normalized density `w(t)` per unit `d²t` (module docs), given `Z` from
+    /// [`VisibleSlopes::normalization`].
+    #[inline]
+    pub fn density(&self, tilt: [f64; 2], z: f64) -> f64 {
+        let zeta = tilt[0].hypot(tilt[1]);
+        self.slopes.density(zeta) * self.projected_cosine(tilt).max(0.0) / z
+    }
+
+    /// One proposal from `q ∝ P (μ + σ|u|)` and its acceptance probability, from five
+    /// uniforms in `[0, 1)`: `u[0]` picks the branch and the azimuth, `u[1..5]` the radius.
+    #[inline]
+    pub fn propose(&self, u: [f64; 5]) -> Proposal {
+        let (zeta, cos_a, sin_a) = if u[0] < self.p_plain {
+            // From P: uniform azimuth, radius by the radial law of P.
+            let phi = TAU * (u[0] / self.p_plain);
+            let (s, c) = phi.sin_cos();
+            (self.slopes.sample_slope([u[1], u[2]]), c, s)
+        } else {
+            // From P|u|/m₁: azimuth ∝ |cos α| (sin α uniform on [−1, 1] in each half-plane),
+            // radius ∝ ζ² P(ζ).
+            let v = (u[0] - self.p_plain) / (1.0 - self.p_plain);
+            let (half, v) = if v < 0.5 { (1.0, 2.0 * v) } else { (-1.0, 2.0 * v - 1.0) };
+            let sin_a = 2.0 * v - 1.0;
+            let cos_a = half * (1.0 - sin_a * sin_a).max(0.0).sqrt();
+            (self.slopes.sample_slope_squared_weighted([u[1], u[2], u[3], u[4]]), cos_a, sin_a)
+        };
+        let (d, e) = (self.dir, [-self.dir[1], self.dir[0]]);
+        let tilt = [
+            zeta * (cos_a * d[0] + sin_a * e[0]),
+            zeta * (cos_a * d[1] + sin_a * e[1]),
+        ];
+        let along = zeta * cos_a;
+        let accept = (self.mu + self.sigma * along).max(0.0) / (self.mu + self.sigma * along.abs());
+        Proposal {
+            tilt,
+            accept: if accept.is_finite() { accept } else { 1.0 },
+        }
+    }
+
+    /// A tilt vector drawn exactly from `w`, by rejection from [`VisibleSlopes::propose`];
+    /// `uniform` supplies independent uniforms in `[0, 1)` (six per proposal).
+    #[inline]
+    pub fn sample(&self, mut uniform: impl FnMut() -> f64) -> [f64; 2] {
+        loop {
+            let p = self.propose([uniform(), uniform(), uniform(), uniform(), uniform()]);
+            if p.accept >= 1.0 || uniform() < p.accept {
+                return p.tilt;
+            }
+        }
+    }
+}
+
+/// The unit facet normal `(t_x, t_y, 1)/sqrt(1 + |t|²)` of a tilt vector.
+#[inline]
+pub fn normal_of_tilt(tilt: [f64; 2]) -> Vec3 {
+    let inv = 1.0 / (1.0 + tilt[0] * tilt[0] + tilt[1] * tilt[1]).sqrt();
+    Vec3::new(tilt[0] * inv, tilt[1] * inv, inv)
+}
+
+impl SlopeDistribution {
+    /// The mean slope magnitude `⟨ζ⟩`: `s√π/2` (Gaussian), `2s/√6` (exponential).
+    pub fn mean_slope(&self) -> f64 {
+        match self.family {
+            SlopeFamily::Gaussian => 0.5 * self.rms * PI.sqrt(),
+            SlopeFamily::Exponential => 2.0 * self.rms / SQRT6,
+        }
+    }
+
+    /// Samples a slope magnitude from the radial law `∝ ζ² P(ζ)` (that is, `ζ` weighted by
+    /// `ζ` once more than [`SlopeDistribution::sample_slope`]) from four uniforms in
+    /// `[0, 1)`. Gaussian: `ζ²/s²` is Gamma(3/2), the sum of an exponential and half a
+    /// squared normal (Box–Muller); exponential: `ζ` is Gamma(3) with scale `s/√6`.
+    #[inline]
+    pub fn sample_slope_squared_weighted(&self, u: [f64; 4]) -> f64 {
+        match self.family {
+            SlopeFamily::Gaussian => {
+                let half_z2 = -(-u[1]).ln_1p() * (TAU * u[2]).cos().powi(2);
+                self.rms * (-(-u[0]).ln_1p() + half_z2).sqrt()
+            }
+            SlopeFamily::Exponential => {
+                -(self.rms / SQRT6) * ((-u[0]).ln_1p() + (-u[1]).ln_1p() + (-u[2]).ln_1p())
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn dist(family: SlopeFamily, rms: f64) -> SlopeDistribution {
+        SlopeDistribution::new(family, rms).unwrap()
+    }
+
+    fn incident(theta_deg: f64) -> Vec3 {
+        let t = theta_deg.to_radians();
+        Vec3::new(t.sin(), 0.0, -t.cos())
+    }
+
+    /// `∫ P max(0, μ + a·t) d²t` by brute force on a polar grid.
+    fn brute_normalization(v: &VisibleSlopes, zeta_max: f64) -> f64 {
+        let (nr, na) = (4000, 720);
+        let (hr, ha) = (zeta_max / nr as f64, TAU / na as f64);
+        let mut total = 0.0;
+        for i in 0..nr {
+            let r = (i as f64 + 0.5) * hr;
+            for j in 0..na {
+                let a = (j as f64 + 0.5) * ha;
+                let t = [r * a.cos(), r * a.sin()];
+                total += v.slopes.density(r) * v.projected_cosine(t).max(0.0) * r * hr * ha;
+            }
+        }
+        total
+    }
+
+    #[test]
+    fn projected_area_normalization_agrees_with_brute_force() {
+        for (family, rms, theta) in [
+            (SlopeFamily::Gaussian, 0.5, 70.0),
+            (SlopeFamily::Exponential, 2.0, 60.0),
+            (SlopeFamily::Exponential, 0.3, 85.0),
+        ] {
+            let v = VisibleSlopes::incident(dist(family, rms), &incident(theta));
+            let exact = v.normalization();
+            let brute = brute_normalization(&v, 40.0 * rms);
+            assert!((exact - brute).abs() < 2e-5 * exact, "{family} {rms} {theta}: {exact} vs {brute}");
+            // Λ ≥ 0: the projected area is at least the mean plane's.
+            assert!(exact >= theta.to_radians().cos() - 1e-15);
+        }
+    }
+
+    #[test]
+    fn smooth_surfaces_project_like_the_mean_plane() {
+        let v = VisibleSlopes::incident(dist(SlopeFamily::Gaussian, 0.01), &incident(40.0));
+        assert!((v.normalization() - 40f64.to_radians().cos()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slope_squared_weighted_law_has_the_right_moments() {
+        // E_{ζ²P}[ζ^k] = E_P[ζ^{k+1}] / E_P[ζ]: check the mean, ⟨ζ³⟩_P/⟨ζ⟩_P... via
+        // the second moment of P, ⟨ζ²⟩_P / ⟨ζ⟩_P = s²/⟨ζ⟩ for the first moment.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        for family in [SlopeFamily::Gaussian, SlopeFamily::Exponential] {
+            let d = dist(family, 0.7);
+            let n = 400_000;
+            let mean: f64 = (0..n)
+                .map(|_| d.sample_slope_squared_weighted([rng.gen(), rng.gen(), rng.gen(), rng.gen()]))
+                .sum::<f64>()
+                / n as f64;
+            let expect = 0.49 / d.mean_slope();
+            assert!((mean / expect - 1.0).abs() < 5e-3, "{family}: {mean} vs {expect}");
+        }
+    }
+
+    /// χ² statistic of `n` exact samples of `v` against the analytic density, on bins of
+    /// equal P-probability in `ζ` (20) times 24 azimuth bins relative to `â`; returns
+    /// `(χ², degrees of freedom)`.
+    fn chi_square(v: &VisibleSlopes, n: usize, seed: u64) -> (f64, usize) {
+        let (nr, na) = (20, 24);
+        // Radial bin edges: quantiles of the radial law of P, by bisection.
+        let mut edges = vec![0.0];
+        for i in 1..nr {
+            let target = i as f64 / nr as f64;
+            let (mut lo, mut hi) = (0.0, 100.0 * v.slopes.rms());
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if v.slopes.radial_cdf(mid) < target {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            edges.push(0.5 * (lo + hi));
+        }
+        edges.push(60.0 * v.slopes.rms());
+        let z = v.normalization();
+        // Expected probabilities: midpoint rule on a fine sub-grid of each bin.
+        let mut expected = vec![0.0; nr * na];
+        let sub = 48;
+        for i in 0..nr {
+            let (r0, r1) = (edges[i], edges[i + 1]);
+            // The outermost bin is long; integrate it in log-spaced pieces.
+            let pieces = if i == nr - 1 { 8 * sub } else { sub };
+            let hr = (r1 - r0) / pieces as f64;
+            for j in 0..na {
+                let (a0, ha) = (TAU * j as f64 / na as f64, TAU / (na * sub) as f64);
+                let mut m = 0.0;
+                for p in 0..pieces {
+                    let r = r0 + (p as f64 + 0.5) * hr;
+                    for q in 0..sub {
+                        let a = a0 + (q as f64 + 0.5) * ha;
+                        let (d, e) = (v.dir, [-v.dir[1], v.dir[0]]);
+                        let t = [
+                            r * (a.cos() * d[0] + a.sin() * e[0]),
+                            r * (a.cos() * d[1] + a.sin() * e[1]),
+                        ];
+                        m += v.density(t, z) * r * hr * ha;
+                    }
+                }
+                expected[i * na + j] = m;
+            }
+        }
+        let total: f64 = expected.iter().sum();
+        assert!((total - 1.0).abs() < 1e-4, "binned density sums to {total}");
+        let mut counts = vec![0usize; nr * na];
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        for _ in 0..n {
+            let t = v.sample(|| rng.gen::<f64>());
+            let r = t[0].hypot(t[1]);
+            let u = t[0] * v.dir[0] + t[1] * v.dir[1];
+            let w = -t[0] * v.dir[1] + t[1] * v.dir[0];
+            let a = w.atan2(u).rem_euclid(TAU);
+            let i = edges.partition_point(|&e| e <= r).saturating_sub(1).min(nr - 1);
+            let j = ((a / TAU * na as f64) as usize).min(na - 1);
+            counts[i * na + j] += 1;
+        }
+        // Pool bins with fewer than 5 expected counts (facets facing away have none).
+        let mut chi2 = 0.0;
+        let mut dof = 0usize;
+        let (mut pool_e, mut pool_c) = (0.0, 0usize);
+        for (e, c) in expected.iter().zip(&counts) {
+            let e = e * n as f64;
+            if e < 5.0 {
+                pool_e += e;
+                pool_c += c;
+                continue;
+            }
+            chi2 += (*c as f64 - e).powi(2) / e;
+            dof += 1;
+        }
+        if pool_e >= 5.0 {
+            chi2 += (pool_c as f64 - pool_e).powi(2) / pool_e;
+            dof += 1;
+        } else {
+            assert!(pool_c <= 20, "{pool_c} samples where the density is ~0");
+        }
+        (chi2, dof - 1)
+    }
+
+    /// The upper 1e-4 point of χ² with `dof` degrees of freedom (Wilson–Hilferty).
+    fn chi2_critical(dof: usize) -> f64 {
+        let k = dof as f64;
+        let z = 3.719;
+        k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
+    }
+
+    #[test]
+    fn visible_normals_follow_the_projected_area_density() {
+        let cases = [
+            (SlopeFamily::Gaussian, 0.5, incident(70.0), true),
+            (SlopeFamily::Exponential, 2.0, incident(60.0), true),
+            (SlopeFamily::Gaussian, 1.5, Vec3::new(-0.3, 0.9, 0.3).normalize(), false),
+            (SlopeFamily::Exponential, 0.2, Vec3::new(0.0, 0.0, 1.0), false),
+        ];
+        for (idx, (family, rms, k, inc)) in cases.into_iter().enumerate() {
+            let d = dist(family, rms);
+            let v = if inc {
+                VisibleSlopes::incident(d, &k)
+            } else {
+                VisibleSlopes::exiting(d, &k)
+            };
+            let (chi2, dof) = chi_square(&v, 1_000_000, 11 + idx as u64);
+            assert!(chi2 < chi2_critical(dof), "{family} rms {rms} k {k:?}: χ² = {chi2} on {dof} dof");
+        }
+    }
+
+    #[test]
+    fn sampled_facets_always_face_the_ray() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        for rms in [0.1, 2.0, 5.0] {
+            let k = incident(89.5);
+            let v = VisibleSlopes::incident(dist(SlopeFamily::Exponential, rms), &k);
+            for _ in 0..10_000 {
+                let n = normal_of_tilt(v.sample(|| rng.gen::<f64>()));
+                assert!(-k.dot(&n) >= 0.0 && n.z > 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn rejection_accepts_at_least_a_third_of_proposals() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        for theta in [0.0, 45.0, 80.0, 89.9] {
+            let v = VisibleSlopes::incident(dist(SlopeFamily::Gaussian, 3.0), &incident(theta));
+            let n = 100_000;
+            let accepted: f64 = (0..n)
+                .map(|_| v.propose([rng.gen(), rng.gen(), rng.gen(), rng.gen(), rng.gen()]).accept)
+                .sum();
+            assert!(accepted / n as f64 > 1.0 / 3.0, "θ = {theta}: {}", accepted / n as f64);
+        }
+    }
+}
