@@ -48,6 +48,41 @@ use std::f64::consts::PI;
 /// of each angle of incidence is held in memory, ~150 bytes a sample).
 pub const MAX_SAMPLES: usize = 2_000_000;
 
+/// The number of randomized replicates of the quasi-Monte Carlo estimate.
+const REPLICATES: usize = 16;
+
+/// Steps of the Kronecker sequence in 10 dimensions, `1/φ^k` (`φ` the positive root of
+/// `x¹¹ = x + 1`, the generalized golden ratio of dimension 10): dimensions 0–4 drive the
+/// incident facet (four for the first proposal, one for its acceptance), 5–9 the exit
+/// facet.
+const KRONECKER: [f64; 10] = kronecker_steps();
+
+const fn kronecker_steps() -> [f64; 10] {
+    // φ by Newton iteration on x¹¹ − x − 1 (const-evaluable: only + − × ÷).
+    let mut x = 1.1_f64;
+    let mut i = 0;
+    while i < 60 {
+        let mut p = 1.0;
+        let mut j = 0;
+        while j < 10 {
+            p *= x;
+            j += 1;
+        }
+        // f = x¹¹ − x − 1, f' = 11x¹⁰ − 1
+        x -= (p * x - x - 1.0) / (11.0 * p - 1.0);
+        i += 1;
+    }
+    let mut steps = [0.0; 10];
+    let mut power = 1.0;
+    let mut k = 0;
+    while k < 10 {
+        power /= x;
+        steps[k] = power;
+        k += 1;
+    }
+    steps
+}
+
 /// Single and totally diffuse volume scattering beneath a rough binder surface, by Monte
 /// Carlo over the facets the light crosses (THEORY.md Sec. 9, without the direct facet
 /// reflection, which is [`super::Facet`]).
@@ -60,6 +95,8 @@ pub struct RoughSubsurface {
     reflectance: f64,
     samples: usize,
     seed: u64,
+    /// Whether first proposals come from randomized quasi-random points.
+    qmc: bool,
     /// `ρ/(π(1 − ρR) n²)`, with `R` of THEORY.md Sec. 5.
     diffuse_factor: f64,
     /// `ω/n²`.
@@ -258,6 +295,7 @@ impl RoughSubsurface {
             reflectance,
             samples: samples.clamp(1, MAX_SAMPLES),
             seed,
+            qmc: true,
             diffuse_factor: reflectance / (PI * (1.0 - reflectance * r) * n * n),
             single_factor: albedo / (n * n),
         }
@@ -291,6 +329,15 @@ impl RoughSubsurface {
         }
     }
 
+    /// The same model with independent pairs (`qmc = false`) or randomized quasi-random
+    /// first proposals (`qmc = true`, the default).
+    pub fn with_qmc(&self, qmc: bool) -> Self {
+        RoughSubsurface {
+            qmc,
+            ..self.clone()
+        }
+    }
+
     /// The same model with another number of pairs per geometry.
     pub fn with_samples(&self, samples: usize) -> Self {
         RoughSubsurface {
@@ -311,10 +358,12 @@ impl RoughSubsurface {
         let b_i = SpBasis::of(&k_i);
         let visible = VisibleSlopes::incident(self.slopes, &k_i);
         let mut rng = stream(&[self.seed, 0x1c1d_e47, theta_i.to_bits()]);
+        let shifts = self.shifts(&[self.seed, 0x5f1f7, theta_i.to_bits()], 0);
         let n = self.n;
         let crossings = (0..self.samples)
-            .map(|_| {
-                let normal = normal_of_tilt(visible.sample(|| rng.gen::<f64>()));
+            .map(|index| {
+                let tilt = self.draw(&visible, &shifts, index, 0, &mut rng);
+                let normal = normal_of_tilt(tilt);
                 let cos_i = (-k_i.dot(&normal)).clamp(0.0, 1.0);
                 let (k_t, cos_t) = refract(&k_i, &normal, cos_i, n);
                 if k_t.z >= 0.0 {
@@ -358,15 +407,9 @@ impl RoughSubsurface {
     /// internal direction it refracts into `k_s`, and the transmittance binder → air
     /// (THEORY.md Sec. 9, step 3); `None` when that internal direction points down.
     #[inline]
-    fn exit_crossing(
-        &self,
-        visible: &VisibleSlopes,
-        k_s: &Vec3,
-        b_s: &SpBasis,
-        rng: &mut Pcg64,
-    ) -> Option<Crossing> {
+    fn exit_crossing(&self, tilt: [f64; 2], k_s: &Vec3, b_s: &SpBasis) -> Option<Crossing> {
         let n = self.n;
-        let normal = normal_of_tilt(visible.sample(|| rng.gen::<f64>()));
+        let normal = normal_of_tilt(tilt);
         let cos_a = k_s.dot(&normal).clamp(0.0, 1.0);
         // The reverse ray −k_s refracts into the binder along −k_s'.
         let (back, cos_b) = refract(&-k_s, &normal, cos_a, n);
@@ -458,35 +501,86 @@ impl RoughSubsurface {
 
     /// Runs the pairs of one geometry through `visit`, with the incident side drawn for its
     /// angle of incidence.
-    fn for_each_pair(&self, side: &IncidentSide, g: &Geometry, mut visit: impl FnMut(&Block)) {
+    fn for_each_pair(&self, side: &IncidentSide, g: &Geometry, mut visit: impl FnMut(usize, &Block)) {
         debug_assert_eq!(side.theta_i.to_bits(), g.theta_i.to_bits());
         let k_s = g.k_scattered(Mode::Reflection);
         let b_s = SpBasis::of(&k_s);
         let visible = VisibleSlopes::exiting(self.slopes, &k_s);
-        let mut rng = stream(&[
+        let key = [
             self.seed,
             0xe417,
             g.theta_i.to_bits(),
             g.theta_s.to_bits(),
             g.phi_s.to_bits(),
-        ]);
-        for inc in &side.crossings {
+        ];
+        let mut rng = stream(&key);
+        let shifts = self.shifts(&key, 5);
+        for (index, inc) in side.crossings.iter().enumerate() {
             // Every pair draws its exit facet, so the streams do not depend on which
             // incident rays were lost.
-            let out = self.exit_crossing(&visible, &k_s, &b_s, &mut rng);
+            let tilt = self.draw(&visible, &shifts, index, 5, &mut rng);
+            let out = self.exit_crossing(tilt, &k_s, &b_s);
             if let (Some(inc), Some(out)) = (inc, out) {
-                visit(&self.pair(inc, &out));
+                visit(index, &self.pair(inc, &out));
             }
         }
+    }
+
+    /// The number of independent replicates the pairs are split into: pair `i` belongs to
+    /// replicate `i mod R`.
+    pub fn replicates(&self) -> usize {
+        if self.qmc {
+            (self.samples / 4).clamp(1, REPLICATES)
+        } else {
+            1
+        }
+    }
+
+    /// The random shifts of each replicate for one side (dimensions `dim0..dim0+5` of the
+    /// point set).
+    fn shifts(&self, key: &[u64], dim0: usize) -> Vec<[f64; 5]> {
+        let mut words = key.to_vec();
+        words.push(0x5a1f + dim0 as u64);
+        let mut rng = stream(&words);
+        (0..self.replicates())
+            .map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen(), rng.gen()])
+            .collect()
+    }
+
+    /// The facet of pair `index` for one side: the first proposal and its acceptance test
+    /// take their five uniforms from the replicate's randomly shifted Kronecker point
+    /// (dimensions `dim0..dim0+5`), retries from the side's stream.
+    #[inline]
+    fn draw(
+        &self,
+        visible: &VisibleSlopes,
+        shifts: &[[f64; 5]],
+        index: usize,
+        dim0: usize,
+        rng: &mut Pcg64,
+    ) -> [f64; 2] {
+        if !self.qmc {
+            return visible.sample(|| rng.gen::<f64>());
+        }
+        let r = shifts.len();
+        let (rep, q) = (index % r, (index / r + 1) as f64);
+        let mut point = [0.0; 5];
+        for (k, x) in point.iter_mut().enumerate() {
+            let v = shifts[rep][k] + q * KRONECKER[dim0 + k];
+            *x = v - v.floor();
+        }
+        let first = visible.propose([point[0], point[1], point[2], point[3]]);
+        if first.accept >= 1.0 || point[4] < first.accept {
+            return first.tilt;
+        }
+        visible.sample(|| rng.gen::<f64>())
     }
 
     /// The estimate at one geometry using a precomputed incident side for `g.theta_i`
     /// (see [`RoughSubsurface::incident_side`]): the mean over the pairs and the standard
     /// error of every element (zero for the six elements that are exactly zero).
     pub fn estimate_with(&self, side: &IncidentSide, g: &Geometry) -> Estimate {
-        let mut m = Moments::<10>::new();
-        self.for_each_pair(side, g, |b| m.add(b));
-        let (mean, se) = m.mean_and_stderr(side.crossings.len());
+        let (mean, se) = self.moments(side, g, |b| *b);
         let mut value = Mueller::zeros();
         let mut stderr = Mueller::zeros();
         for (k, &(r, c)) in BLOCK_INDEX.iter().enumerate() {
@@ -505,18 +599,61 @@ impl RoughSubsurface {
     /// the standard error of each Stokes component taken over the pairs — so the
     /// correlations between the Mueller elements a component combines are accounted for.
     pub fn stokes_with(&self, side: &IncidentSide, g: &Geometry, s_in: &Stokes) -> (Stokes, Stokes) {
-        let mut m = Moments::<4>::new();
-        self.for_each_pair(side, g, |b| {
-            let s = [
+        let (mean, se) = self.moments(side, g, |b| {
+            [
                 b[0] * s_in[0] + b[1] * s_in[1] + b[2] * s_in[2],
                 b[3] * s_in[0] + b[4] * s_in[1] + b[5] * s_in[2],
                 b[6] * s_in[0] + b[7] * s_in[1] + b[8] * s_in[2],
                 b[9] * s_in[3],
-            ];
-            m.add(&s);
+            ]
         });
-        let (mean, se) = m.mean_and_stderr(side.crossings.len());
         (Stokes::from(mean), Stokes::from(se))
+    }
+
+    /// The mean of `f(pair)` over the pairs of a geometry and its standard error: from the
+    /// per-pair spread when pairs are independent, from the spread of the replicate means
+    /// when they are randomized quasi-Monte Carlo.
+    fn moments<const K: usize>(
+        &self,
+        side: &IncidentSide,
+        g: &Geometry,
+        f: impl Fn(&Block) -> [f64; K],
+    ) -> ([f64; K], [f64; K]) {
+        let n = side.crossings.len();
+        let r = self.replicates();
+        if r == 1 {
+            let mut m = Moments::<K>::new();
+            self.for_each_pair(side, g, |_, b| m.add(&f(b)));
+            return m.mean_and_stderr(n);
+        }
+        let mut sums = vec![[0.0; K]; r];
+        self.for_each_pair(side, g, |index, b| {
+            let v = f(b);
+            let acc = &mut sums[index % r];
+            for k in 0..K {
+                acc[k] += v[k];
+            }
+        });
+        // Replicate j holds ceil((n − j)/r) pairs; the estimate is the plain mean of all
+        // pairs, and its variance that of a weighted mean of independent replicates.
+        let counts: Vec<f64> = (0..r).map(|j| ((n - j).div_ceil(r)) as f64).collect();
+        let mut mean = [0.0; K];
+        let mut se = [0.0; K];
+        for k in 0..K {
+            mean[k] = sums.iter().map(|s| s[k]).sum::<f64>() / n as f64;
+            let var: f64 = sums
+                .iter()
+                .zip(&counts)
+                .map(|(s, c)| {
+                    let w = c / n as f64;
+                    w * w * (s[k] / c - mean[k]).powi(2)
+                })
+                .sum::<f64>()
+                * r as f64
+                / (r - 1) as f64;
+            se[k] = var.sqrt();
+        }
+        (mean, se)
     }
 }
 
@@ -583,7 +720,8 @@ mod tests {
         };
         let mut checked = 0;
         for inc in side.crossings.iter().flatten().take(50) {
-            let Some(out) = model.exit_crossing(&visible, &k_s, &b_s, &mut rng) else {
+            let tilt = visible.sample(|| rng.gen::<f64>());
+            let Some(out) = model.exit_crossing(tilt, &k_s, &b_s) else {
                 continue;
             };
             let t1 = mueller_of_jones(&to_jones(&inc.jones));
@@ -622,3 +760,4 @@ mod tests {
         assert_eq!(a, a2);
     }
 }
+

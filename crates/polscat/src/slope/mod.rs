@@ -124,12 +124,12 @@ impl SlopeDistribution {
     /// Samples a slope magnitude from `P` for points uniform on the mean plane, from two
     /// uniforms in `[0, 1)`. Gaussian: `ζ = s sqrt(−ln(1 − u₀))` (the Rayleigh law);
     /// exponential: the radial law is Gamma(2) with scale `s/√6`, sampled as the sum of two
-    /// exponentials, `−(s/√6) ln((1 − u₀)(1 − u₁))`.
+    /// exponentials, `−(s/√6) ln((1 − u₀)(1 − u₁))` (one logarithm).
     #[inline]
     pub fn sample_slope(&self, u: [f64; 2]) -> f64 {
         match self.family {
             SlopeFamily::Gaussian => self.rms * (-(-u[0]).ln_1p()).sqrt(),
-            SlopeFamily::Exponential => -(self.rms / SQRT6) * ((-u[0]).ln_1p() + (-u[1]).ln_1p()),
+            SlopeFamily::Exponential => -(self.rms / SQRT6) * ((1.0 - u[0]) * (1.0 - u[1])).ln(),
         }
     }
 }

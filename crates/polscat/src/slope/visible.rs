@@ -18,15 +18,16 @@
 //! # Exact sampling
 //!
 //! [`VisibleSlopes::propose`] draws from the mixture proposal
-//! `q(t) ∝ P(|t|) (μ + σ |u|)`, where `σ = |a|` and `u = t·â`: with probability
-//! `μ/(μ + σ m₁)` (`m₁ = E_P|u| = 2⟨ζ⟩/π`) from `P` itself, otherwise from `P |u| / m₁`,
-//! whose polar form separates into a radial law `∝ ζ² P(ζ)` and an azimuth law
-//! `∝ |cos α|`. Since `max(0, μ + σu) ≤ μ + σ|u|`, accepting with probability
-//! `max(0, μ + σu)/(μ + σ|u|)` leaves exactly `w`. The acceptance rate is
-//! `Z/(μ + σ m₁) ≥ 1/3` (it is 1 at normal incidence and → ½ at grazing), so a sample costs
-//! at most three proposals on average. The proposal is a pure function of its uniforms,
-//! in the manner of pbrt's samplers; [`VisibleSlopes::sample`] runs the rejection loop on
-//! any source of uniforms.
+//! `q(t) ∝ P(|t|) (μ + σ u₊)`, where `σ = |a|`, `u = t·â` and `u₊ = max(0, u)`: with
+//! probability `μ/(μ + σ m₁/2)` (`m₁ = E_P|u| = 2⟨ζ⟩/π`) from `P` itself, otherwise from
+//! `P u₊ / (m₁/2)`, whose polar form separates into a radial law `∝ ζ² P(ζ)` and an
+//! azimuth law `∝ cos α` on the half-plane facing the ray. Since
+//! `max(0, μ + σu) ≤ μ + σ u₊`, accepting with probability `max(0, μ + σu)/(μ + σ u₊)`
+//! (which is 1 whenever `u ≥ 0`) leaves exactly `w`. The acceptance rate is
+//! `Z/(μ + σ m₁/2) ≥ ½`, since `Z ≥ μ` and `Z ≥ σ E[u₊]`; it tends to 1 both at normal
+//! and at grazing incidence. The proposal is a pure function of its uniforms, in the
+//! manner of pbrt's samplers; [`VisibleSlopes::sample`] runs the rejection loop on any
+//! source of uniforms.
 
 use super::{SlopeDistribution, SlopeFamily, SQRT6};
 use crate::polar::fresnel::gauss_legendre;
@@ -43,7 +44,7 @@ pub struct VisibleSlopes {
     sigma: f64,
     /// Unit horizontal direction `â` in which facets face the ray (`(1, 0)` when `σ = 0`).
     dir: [f64; 2],
-    /// Probability of drawing the proposal from `P` rather than from `P|u|/m₁`.
+    /// Probability of drawing the proposal from `P` rather than from `P u₊/(m₁/2)`.
     p_plain: f64,
 }
 
@@ -78,8 +79,8 @@ impl VisibleSlopes {
         } else {
             [1.0, 0.0]
         };
-        let m1 = FRAC_2_PI * slopes.mean_slope();
-        let denom = mu + sigma * m1;
+        let half_m1 = 0.5 * FRAC_2_PI * slopes.mean_slope();
+        let denom = mu + sigma * half_m1;
         let p_plain = if denom > 0.0 { mu / denom } else { 1.0 };
         VisibleSlopes {
             slopes,
@@ -134,23 +135,21 @@ impl VisibleSlopes {
         self.slopes.density(zeta) * self.projected_cosine(tilt).max(0.0) / z
     }
 
-    /// One proposal from `q ∝ P (μ + σ|u|)` and its acceptance probability, from five
-    /// uniforms in `[0, 1)`: `u[0]` picks the branch and the azimuth, `u[1..5]` the radius.
+    /// One proposal from `q ∝ P (μ + σ u₊)` and its acceptance probability, from four
+    /// uniforms in `[0, 1)`: `u[0]` picks the branch and the azimuth, `u[1..4]` the radius.
     #[inline]
-    pub fn propose(&self, u: [f64; 5]) -> Proposal {
+    pub fn propose(&self, u: [f64; 4]) -> Proposal {
         let (zeta, cos_a, sin_a) = if u[0] < self.p_plain {
             // From P: uniform azimuth, radius by the radial law of P.
-            let phi = TAU * (u[0] / self.p_plain);
-            let (s, c) = phi.sin_cos();
+            let (c, s) = unit_circle(u[0] / self.p_plain);
             (self.slopes.sample_slope([u[1], u[2]]), c, s)
         } else {
-            // From P|u|/m₁: azimuth ∝ |cos α| (sin α uniform on [−1, 1] in each half-plane),
-            // radius ∝ ζ² P(ζ).
+            // From P u₊/(m₁/2): azimuth ∝ cos α on the facing half-plane (sin α uniform on
+            // [−1, 1]), radius ∝ ζ² P(ζ).
             let v = (u[0] - self.p_plain) / (1.0 - self.p_plain);
-            let (half, v) = if v < 0.5 { (1.0, 2.0 * v) } else { (-1.0, 2.0 * v - 1.0) };
             let sin_a = 2.0 * v - 1.0;
-            let cos_a = half * (1.0 - sin_a * sin_a).max(0.0).sqrt();
-            (self.slopes.sample_slope_squared_weighted([u[1], u[2], u[3], u[4]]), cos_a, sin_a)
+            let cos_a = (1.0 - sin_a * sin_a).max(0.0).sqrt();
+            (self.slopes.sample_slope_squared_weighted([u[1], u[2], u[3]]), cos_a, sin_a)
         };
         let (d, e) = (self.dir, [-self.dir[1], self.dir[0]]);
         let tilt = [
@@ -158,24 +157,69 @@ impl VisibleSlopes {
             zeta * (cos_a * d[1] + sin_a * e[1]),
         ];
         let along = zeta * cos_a;
-        let accept = (self.mu + self.sigma * along).max(0.0) / (self.mu + self.sigma * along.abs());
-        Proposal {
-            tilt,
-            accept: if accept.is_finite() { accept } else { 1.0 },
-        }
+        let accept = if along >= 0.0 {
+            1.0
+        } else {
+            // Only the P branch proposes facets turned away from â; there q ∝ P μ.
+            ((self.mu + self.sigma * along) / self.mu).max(0.0)
+        };
+        Proposal { tilt, accept }
     }
 
     /// A tilt vector drawn exactly from `w`, by rejection from [`VisibleSlopes::propose`];
-    /// `uniform` supplies independent uniforms in `[0, 1)` (six per proposal).
+    /// `uniform` supplies independent uniforms in `[0, 1)` (four per proposal, and one
+    /// more to decide on a proposal turned away from the ray).
     #[inline]
     pub fn sample(&self, mut uniform: impl FnMut() -> f64) -> [f64; 2] {
         loop {
-            let p = self.propose([uniform(), uniform(), uniform(), uniform(), uniform()]);
+            let p = self.propose([uniform(), uniform(), uniform(), uniform()]);
             if p.accept >= 1.0 || uniform() < p.accept {
                 return p.tilt;
             }
         }
     }
+}
+
+/// `(cos 2πu, sin 2πu)` for `u ∈ [0, 1)`, to within 1e-15, several times faster than
+/// `sin_cos`: the turn is split exactly into one of 16 sectors (a multiple of `1/16` is
+/// exact in binary) and a remainder `|x| ≤ π/16`, whose sine and cosine are Taylor series
+/// truncated where the next term is below 1e-18; the sector's rotation comes from a table.
+#[inline]
+pub fn unit_circle(u: f64) -> (f64, f64) {
+    use std::sync::OnceLock;
+    static SECTORS: OnceLock<[(f64, f64); 16]> = OnceLock::new();
+    let table = SECTORS.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let (s, c) = (TAU * (k as f64 + 0.5) / 16.0).sin_cos();
+            (c, s)
+        })
+    });
+    let scaled = u * 16.0;
+    let k = (scaled as usize).min(15);
+    let x = (TAU / 16.0) * (scaled - (k as f64 + 0.5));
+    let x2 = x * x;
+    // sin x = x(1 − x²/3! + x⁴/5! − … − x¹²/13!), cos x = 1 − x²/2! + … + x¹⁴/14!.
+    let sin_x = x
+        * (1.0
+            - x2 / 6.0
+                * (1.0
+                    - x2 / 20.0
+                        * (1.0
+                            - x2 / 42.0
+                                * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0 * (1.0 - x2 / 156.0))))));
+    let cos_x = 1.0
+        - x2 / 2.0
+            * (1.0
+                - x2 / 12.0
+                    * (1.0
+                        - x2 / 30.0
+                            * (1.0
+                                - x2 / 56.0
+                                    * (1.0
+                                        - x2 / 90.0
+                                            * (1.0 - x2 / 132.0 * (1.0 - x2 / 182.0))))));
+    let (c, s) = table[k];
+    (c * cos_x - s * sin_x, s * cos_x + c * sin_x)
 }
 
 /// The unit facet normal `(t_x, t_y, 1)/sqrt(1 + |t|²)` of a tilt vector.
@@ -195,18 +239,20 @@ impl SlopeDistribution {
     }
 
     /// Samples a slope magnitude from the radial law `∝ ζ² P(ζ)` (that is, `ζ` weighted by
-    /// `ζ` once more than [`SlopeDistribution::sample_slope`]) from four uniforms in
+    /// `ζ` once more than [`SlopeDistribution::sample_slope`]) from three uniforms in
     /// `[0, 1)`. Gaussian: `ζ²/s²` is Gamma(3/2), the sum of an exponential and half a
-    /// squared normal (Box–Muller); exponential: `ζ` is Gamma(3) with scale `s/√6`.
+    /// squared normal (Box–Muller); exponential: `ζ` is Gamma(3) with scale `s/√6`, the sum
+    /// of three exponentials, `−(s/√6) ln((1 − u₀)(1 − u₁)(1 − u₂))` (one logarithm; the
+    /// product is at least 2⁻¹⁵⁹, far from underflow).
     #[inline]
-    pub fn sample_slope_squared_weighted(&self, u: [f64; 4]) -> f64 {
+    pub fn sample_slope_squared_weighted(&self, u: [f64; 3]) -> f64 {
         match self.family {
             SlopeFamily::Gaussian => {
-                let half_z2 = -(-u[1]).ln_1p() * (TAU * u[2]).cos().powi(2);
+                let half_z2 = -(-u[1]).ln_1p() * unit_circle(u[2]).0.powi(2);
                 self.rms * (-(-u[0]).ln_1p() + half_z2).sqrt()
             }
             SlopeFamily::Exponential => {
-                -(self.rms / SQRT6) * ((-u[0]).ln_1p() + (-u[1]).ln_1p() + (-u[2]).ln_1p())
+                -(self.rms / SQRT6) * ((1.0 - u[0]) * (1.0 - u[1]) * (1.0 - u[2])).ln()
             }
         }
     }
@@ -259,6 +305,18 @@ mod tests {
     }
 
     #[test]
+    fn unit_circle_agrees_with_sin_cos() {
+        let mut worst: f64 = 0.0;
+        for i in 0..100_000 {
+            let u = i as f64 / 100_000.0 + 3.7e-7;
+            let (c, s) = unit_circle(u.min(1.0 - f64::EPSILON));
+            let (s0, c0) = (TAU * u).sin_cos();
+            worst = worst.max((c - c0).abs()).max((s - s0).abs());
+        }
+        assert!(worst < 1e-15, "{worst}");
+    }
+
+    #[test]
     fn smooth_surfaces_project_like_the_mean_plane() {
         let v = VisibleSlopes::incident(dist(SlopeFamily::Gaussian, 0.01), &incident(40.0));
         assert!((v.normalization() - 40f64.to_radians().cos()).abs() < 1e-12);
@@ -273,7 +331,7 @@ mod tests {
             let d = dist(family, 0.7);
             let n = 400_000;
             let mean: f64 = (0..n)
-                .map(|_| d.sample_slope_squared_weighted([rng.gen(), rng.gen(), rng.gen(), rng.gen()]))
+                .map(|_| d.sample_slope_squared_weighted([rng.gen(), rng.gen(), rng.gen()]))
                 .sum::<f64>()
                 / n as f64;
             let expect = 0.49 / d.mean_slope();
@@ -301,14 +359,15 @@ mod tests {
             }
             edges.push(0.5 * (lo + hi));
         }
-        edges.push(60.0 * v.slopes.rms());
+        // Beyond 16 rms slopes past the last quantile both densities are below 1e-16.
+        edges.push(edges[nr - 1] + 16.0 * v.slopes.rms());
         let z = v.normalization();
         // Expected probabilities: midpoint rule on a fine sub-grid of each bin.
         let mut expected = vec![0.0; nr * na];
         let sub = 48;
         for i in 0..nr {
             let (r0, r1) = (edges[i], edges[i + 1]);
-            // The outermost bin is long; integrate it in log-spaced pieces.
+            // The outermost bin is long; integrate it in finer pieces.
             let pieces = if i == nr - 1 { 8 * sub } else { sub };
             let hr = (r1 - r0) / pieces as f64;
             for j in 0..na {
@@ -407,15 +466,15 @@ mod tests {
     }
 
     #[test]
-    fn rejection_accepts_at_least_a_third_of_proposals() {
+    fn rejection_accepts_at_least_half_of_the_proposals() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
         for theta in [0.0, 45.0, 80.0, 89.9] {
             let v = VisibleSlopes::incident(dist(SlopeFamily::Gaussian, 3.0), &incident(theta));
             let n = 100_000;
             let accepted: f64 = (0..n)
-                .map(|_| v.propose([rng.gen(), rng.gen(), rng.gen(), rng.gen(), rng.gen()]).accept)
+                .map(|_| v.propose([rng.gen(), rng.gen(), rng.gen(), rng.gen()]).accept)
                 .sum();
-            assert!(accepted / n as f64 > 1.0 / 3.0, "θ = {theta}: {}", accepted / n as f64);
+            assert!(accepted / n as f64 > 0.5, "θ = {theta}: {}", accepted / n as f64);
         }
     }
 }
