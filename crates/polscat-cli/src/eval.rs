@@ -163,7 +163,10 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let s_in = polarization.map(|p| p.stokes());
     // With a polarization the Stokes vectors (and their errors) are estimated directly.
     let (estimates, stokes) = match &s_in {
-        None => (model.estimate_many_with_progress(&geometries, &tick), Vec::new()),
+        None => (
+            model.estimate_many_with_progress(&geometries, &tick),
+            Vec::new(),
+        ),
         Some(s) => (Vec::new(), model.stokes_many(&geometries, s, &tick)),
     };
     bar.finish_and_clear();

@@ -58,7 +58,9 @@ fn bench(c: &mut Criterion) {
         .collect();
     let mut scan = c.benchmark_group("carc_scan");
     scan.sample_size(10);
-    scan.throughput(Throughput::Elements((geometries.len() * rs.samples()) as u64));
+    scan.throughput(Throughput::Elements(
+        (geometries.len() * rs.samples()) as u64,
+    ));
     scan.bench_function("theta_i_60_scan_179_x_5000", |b| {
         b.iter(|| model.estimate_many(black_box(&geometries)))
     });

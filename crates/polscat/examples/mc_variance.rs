@@ -46,11 +46,14 @@ fn main() {
             for &(r, c) in &elements {
                 let var = |v: &[polscat::Estimate]| {
                     let mean = v.iter().map(|e| e.value[(r, c)]).sum::<f64>() / v.len() as f64;
-                    v.iter().map(|e| (e.value[(r, c)] - mean).powi(2)).sum::<f64>()
+                    v.iter()
+                        .map(|e| (e.value[(r, c)] - mean).powi(2))
+                        .sum::<f64>()
                         / (v.len() - 1) as f64
                 };
                 let (vp, vq) = (var(&plain), var(&qmc));
-                let se2 = qmc.iter().map(|e| e.stderr[(r, c)].powi(2)).sum::<f64>() / qmc.len() as f64;
+                let se2 =
+                    qmc.iter().map(|e| e.stderr[(r, c)].powi(2)).sum::<f64>() / qmc.len() as f64;
                 println!(
                     "{samples},{ts},m{r}{c},{vp:.4e},{vq:.4e},{:.3},{:.3}",
                     vp / vq,

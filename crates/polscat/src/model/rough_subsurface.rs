@@ -249,9 +249,9 @@ impl<const K: usize> Moments<K> {
 
     #[inline]
     fn add(&mut self, v: &[f64; K]) {
-        for k in 0..K {
-            self.sum[k] += v[k];
-            self.sum_sq[k] += v[k] * v[k];
+        for ((s, q), x) in self.sum.iter_mut().zip(&mut self.sum_sq).zip(v) {
+            *s += x;
+            *q += x * x;
         }
     }
 
@@ -357,7 +357,7 @@ impl RoughSubsurface {
         .k_incident();
         let b_i = SpBasis::of(&k_i);
         let visible = VisibleSlopes::incident(self.slopes, &k_i);
-        let mut rng = stream(&[self.seed, 0x1c1d_e47, theta_i.to_bits()]);
+        let mut rng = stream(&[self.seed, 0x01c1_de47, theta_i.to_bits()]);
         let shifts = self.shifts(&[self.seed, 0x5f1f7, theta_i.to_bits()], 0);
         let n = self.n;
         let crossings = (0..self.samples)
@@ -397,10 +397,7 @@ impl RoughSubsurface {
                 })
             })
             .collect();
-        IncidentSide {
-            theta_i,
-            crossings,
-        }
+        IncidentSide { theta_i, crossings }
     }
 
     /// One exit crossing for the scattered direction `k_s`: a facet seen by `k_s`, the
@@ -461,25 +458,15 @@ impl RoughSubsurface {
                 // R_out diag(1, cos θ) R_in in the scattering-plane basis ê = unit(k₁ × k₂).
                 let cross = k1.cross(k2);
                 let len = cross.norm();
-                let e = if len > 1e-9 {
-                    cross / len
-                } else {
-                    inc.basis.s
-                };
+                let e = if len > 1e-9 { cross / len } else { inc.basis.s };
                 let pi1 = k1.cross(&e);
                 let pi2 = k2.cross(&e);
                 let (b1, b2) = (&inc.basis, &out.basis);
                 let r_in = [e.dot(&b1.s), e.dot(&b1.p), pi1.dot(&b1.s), pi1.dot(&b1.p)];
-                let r_out = [
-                    b2.s.dot(&e),
-                    b2.s.dot(&pi2),
-                    b2.p.dot(&e),
-                    b2.p.dot(&pi2),
-                ];
+                let r_out = [b2.s.dot(&e), b2.s.dot(&pi2), b2.p.dot(&e), b2.p.dot(&pi2)];
                 let inner = [r_in[0], r_in[1], r_in[2] * cos_theta, r_in[3] * cos_theta];
                 let j = mul(&out.jones, &mul(&mul(&r_out, &inner), &inc.jones));
-                let scale =
-                    self.single_factor * p_hg * 2.0 / (1.0 + cos_theta * cos_theta) * depth;
+                let scale = self.single_factor * p_hg * 2.0 / (1.0 + cos_theta * cos_theta) * depth;
                 block = block_of_real_jones(&j, scale);
                 depolarized = self.diffuse_factor;
             }
@@ -501,7 +488,12 @@ impl RoughSubsurface {
 
     /// Runs the pairs of one geometry through `visit`, with the incident side drawn for its
     /// angle of incidence.
-    fn for_each_pair(&self, side: &IncidentSide, g: &Geometry, mut visit: impl FnMut(usize, &Block)) {
+    fn for_each_pair(
+        &self,
+        side: &IncidentSide,
+        g: &Geometry,
+        mut visit: impl FnMut(usize, &Block),
+    ) {
         debug_assert_eq!(side.theta_i.to_bits(), g.theta_i.to_bits());
         let k_s = g.k_scattered(Mode::Reflection);
         let b_s = SpBasis::of(&k_s);
@@ -598,7 +590,12 @@ impl RoughSubsurface {
     /// The scattered Stokes vector `F S` for incident Stokes `s_in` at one geometry, with
     /// the standard error of each Stokes component taken over the pairs — so the
     /// correlations between the Mueller elements a component combines are accounted for.
-    pub fn stokes_with(&self, side: &IncidentSide, g: &Geometry, s_in: &Stokes) -> (Stokes, Stokes) {
+    pub fn stokes_with(
+        &self,
+        side: &IncidentSide,
+        g: &Geometry,
+        s_in: &Stokes,
+    ) -> (Stokes, Stokes) {
         let (mean, se) = self.moments(side, g, |b| {
             [
                 b[0] * s_in[0] + b[1] * s_in[1] + b[2] * s_in[2],
@@ -726,9 +723,7 @@ mod tests {
             };
             let t1 = mueller_of_jones(&to_jones(&inc.jones));
             let t2 = mueller_of_jones(&to_jones(&out.jones));
-            let p = model
-                .phase
-                .mueller(&inc.k, &inc.basis, &out.k, &out.basis);
+            let p = model.phase.mueller(&inc.k, &inc.basis, &out.k, &out.basis);
             let (c1, c2) = (inc.cos_z, out.cos_z);
             let mut d = Mueller::zeros();
             d[(0, 0)] = 1.0;
@@ -760,4 +755,3 @@ mod tests {
         assert_eq!(a, a2);
     }
 }
-

@@ -149,7 +149,12 @@ impl VisibleSlopes {
             let v = (u[0] - self.p_plain) / (1.0 - self.p_plain);
             let sin_a = 2.0 * v - 1.0;
             let cos_a = (1.0 - sin_a * sin_a).max(0.0).sqrt();
-            (self.slopes.sample_slope_squared_weighted([u[1], u[2], u[3]]), cos_a, sin_a)
+            (
+                self.slopes
+                    .sample_slope_squared_weighted([u[1], u[2], u[3]]),
+                cos_a,
+                sin_a,
+            )
         };
         let (d, e) = (self.dir, [-self.dir[1], self.dir[0]]);
         let tilt = [
@@ -216,8 +221,7 @@ pub fn unit_circle(u: f64) -> (f64, f64) {
                             * (1.0
                                 - x2 / 56.0
                                     * (1.0
-                                        - x2 / 90.0
-                                            * (1.0 - x2 / 132.0 * (1.0 - x2 / 182.0))))));
+                                        - x2 / 90.0 * (1.0 - x2 / 132.0 * (1.0 - x2 / 182.0))))));
     let (c, s) = table[k];
     (c * cos_x - s * sin_x, s * cos_x + c * sin_x)
 }
@@ -298,7 +302,10 @@ mod tests {
             let v = VisibleSlopes::incident(dist(family, rms), &incident(theta));
             let exact = v.normalization();
             let brute = brute_normalization(&v, 40.0 * rms);
-            assert!((exact - brute).abs() < 2e-5 * exact, "{family} {rms} {theta}: {exact} vs {brute}");
+            assert!(
+                (exact - brute).abs() < 2e-5 * exact,
+                "{family} {rms} {theta}: {exact} vs {brute}"
+            );
             // Λ ≥ 0: the projected area is at least the mean plane's.
             assert!(exact >= theta.to_radians().cos() - 1e-15);
         }
@@ -335,7 +342,10 @@ mod tests {
                 .sum::<f64>()
                 / n as f64;
             let expect = 0.49 / d.mean_slope();
-            assert!((mean / expect - 1.0).abs() < 5e-3, "{family}: {mean} vs {expect}");
+            assert!(
+                (mean / expect - 1.0).abs() < 5e-3,
+                "{family}: {mean} vs {expect}"
+            );
         }
     }
 
@@ -398,7 +408,10 @@ mod tests {
             let u = t[0] * v.dir[0] + t[1] * v.dir[1];
             let w = -t[0] * v.dir[1] + t[1] * v.dir[0];
             let a = w.atan2(u).rem_euclid(TAU);
-            let i = edges.partition_point(|&e| e <= r).saturating_sub(1).min(nr - 1);
+            let i = edges
+                .partition_point(|&e| e <= r)
+                .saturating_sub(1)
+                .min(nr - 1);
             let j = ((a / TAU * na as f64) as usize).min(na - 1);
             counts[i * na + j] += 1;
         }
@@ -437,8 +450,18 @@ mod tests {
         let cases = [
             (SlopeFamily::Gaussian, 0.5, incident(70.0), true),
             (SlopeFamily::Exponential, 2.0, incident(60.0), true),
-            (SlopeFamily::Gaussian, 1.5, Vec3::new(-0.3, 0.9, 0.3).normalize(), false),
-            (SlopeFamily::Exponential, 0.2, Vec3::new(0.0, 0.0, 1.0), false),
+            (
+                SlopeFamily::Gaussian,
+                1.5,
+                Vec3::new(-0.3, 0.9, 0.3).normalize(),
+                false,
+            ),
+            (
+                SlopeFamily::Exponential,
+                0.2,
+                Vec3::new(0.0, 0.0, 1.0),
+                false,
+            ),
         ];
         for (idx, (family, rms, k, inc)) in cases.into_iter().enumerate() {
             let d = dist(family, rms);
@@ -448,7 +471,10 @@ mod tests {
                 VisibleSlopes::exiting(d, &k)
             };
             let (chi2, dof) = chi_square(&v, 1_000_000, 11 + idx as u64);
-            assert!(chi2 < chi2_critical(dof), "{family} rms {rms} k {k:?}: χ² = {chi2} on {dof} dof");
+            assert!(
+                chi2 < chi2_critical(dof),
+                "{family} rms {rms} k {k:?}: χ² = {chi2} on {dof} dof"
+            );
         }
     }
 
@@ -472,9 +498,16 @@ mod tests {
             let v = VisibleSlopes::incident(dist(SlopeFamily::Gaussian, 3.0), &incident(theta));
             let n = 100_000;
             let accepted: f64 = (0..n)
-                .map(|_| v.propose([rng.gen(), rng.gen(), rng.gen(), rng.gen()]).accept)
+                .map(|_| {
+                    v.propose([rng.gen(), rng.gen(), rng.gen(), rng.gen()])
+                        .accept
+                })
                 .sum();
-            assert!(accepted / n as f64 > 0.5, "θ = {theta}: {}", accepted / n as f64);
+            assert!(
+                accepted / n as f64 > 0.5,
+                "θ = {theta}: {}",
+                accepted / n as f64
+            );
         }
     }
 }

@@ -1,0 +1,332 @@
+//! The Monte Carlo model of volume scattering beneath a rough surface (THEORY.md Sec. 9):
+//! its smooth limit, reciprocity, honest standard errors, robustness and determinism.
+
+use polscat::config::parse_model;
+use polscat::model::RoughSubsurface;
+use polscat::{Component, Estimate, Geometry, Model, Mueller};
+
+fn model(text: &str) -> Model {
+    parse_model(text, "test.toml").unwrap()
+}
+
+fn rough(n: f64, family: &str, rms: f64, phase: &str, samples: usize) -> Model {
+    model(&format!(
+        r#"
+        [[component]]
+        type = "rough-subsurface"
+        n = {n}
+        slopes = {{ distribution = "{family}", rms = {rms} }}
+        g = 0.3
+        phase = "{phase}"
+        albedo = 0.8
+        reflectance = 0.4
+        samples = {samples}
+        "#
+    ))
+}
+
+fn mc_component(m: &Model) -> &RoughSubsurface {
+    match &m.components()[0].component {
+        Component::RoughSubsurface(r) => r,
+        _ => unreachable!(),
+    }
+}
+
+fn carc(samples: usize) -> Model {
+    rough(1.5, "exponential", 2.0, "rayleigh-hg", samples)
+}
+
+fn geometries() -> Vec<Geometry> {
+    let mut v = Vec::new();
+    for (ti, ts, ps) in [
+        (60.0, -70.0, 0.0),
+        (60.0, -30.0, 0.0),
+        (60.0, 0.5, 0.0),
+        (60.0, 45.0, 0.0),
+        (60.0, 85.0, 0.0),
+        (20.0, 40.0, 60.0),
+        (45.0, 30.0, 135.0),
+        (75.0, 60.0, -100.0),
+    ] {
+        v.push(Geometry::from_degrees(ti, ts, ps).unwrap());
+    }
+    v
+}
+
+#[test]
+fn nearly_smooth_surface_equals_single_scatter_plus_diffuse() {
+    for phase in ["rayleigh-hg", "hg"] {
+        let mc = rough(1.5, "exponential", 0.001, phase, 4000);
+        let smooth = model(&format!(
+            r#"
+            [[component]]
+            type = "single-scatter"
+            n = 1.5
+            g = 0.3
+            phase = "{phase}"
+            albedo = 0.8
+            [[component]]
+            type = "diffuse"
+            n = 1.5
+            reflectance = 0.4
+            "#
+        ));
+        for g in geometries() {
+            let e = mc.estimate(&g);
+            let exact = smooth.mueller(&g);
+            let m00 = exact[(0, 0)];
+            for r in 0..4 {
+                for c in 0..4 {
+                    let d = (e.value[(r, c)] - exact[(r, c)]).abs();
+                    assert!(
+                        d < 2e-3 * m00,
+                        "{phase} {g:?} m{r}{c}: {} vs {} (m00 {m00})",
+                        e.value[(r, c)],
+                        exact[(r, c)]
+                    );
+                    // THEORY.md Sec. 9: the limit is exact; at rms 0.001 agreement is at
+                    // the 1e-4 level, up to the Monte Carlo error.
+                    assert!(
+                        d < 1e-4 * m00 + 5.0 * e.stderr[(r, c)],
+                        "{phase} {g:?} m{r}{c}: {d} vs se {}",
+                        e.stderr[(r, c)]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// `F(θi, θs, φs) = Q F(θs, θi, −φs)ᵀ Q` (THEORY.md Sec. 1), `Q = diag(1, 1, −1, 1)`.
+fn reciprocal_partner(m: &Mueller) -> Mueller {
+    let q = Mueller::from_diagonal(&nalgebra::Vector4::new(1.0, 1.0, -1.0, 1.0));
+    q * m.transpose() * q
+}
+
+#[test]
+fn carc_model_is_reciprocal_within_its_errors() {
+    let m = carc(20_000);
+    for g in geometries() {
+        let a = m.estimate(&g);
+        let b = m.estimate(&g.reciprocal());
+        let bt = reciprocal_partner(&b.value);
+        let bse = b.stderr.transpose();
+        for r in 0..4 {
+            for c in 0..4 {
+                let se = a.stderr[(r, c)].hypot(bse[(r, c)]);
+                let d = (a.value[(r, c)] - bt[(r, c)]).abs();
+                assert!(
+                    d <= 5.0 * se + 1e-12,
+                    "{g:?} m{r}{c}: {} vs {} (se {se})",
+                    a.value[(r, c)],
+                    bt[(r, c)]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn estimates_over_seeds_scatter_as_their_standard_errors_say() {
+    // Normalized deviations from a reference 64 times more precise: their mean square
+    // should be ≈ 1 (a χ² coverage check over seeds, geometries and elements).
+    for qmc in [true, false] {
+        let base = mc_component(&carc(1000)).with_qmc(qmc);
+        let reference = base.with_samples(64_000).with_seed(999_999);
+        let mut sum_z2 = 0.0;
+        let mut count = 0;
+        let mut outside_3 = 0;
+        for g in geometries().into_iter().take(5) {
+            let truth = reference.estimate(&g);
+            for seed in 0..40 {
+                let e = base.with_seed(seed).estimate(&g);
+                for (r, c) in [(0, 0), (0, 1), (1, 1), (2, 2), (3, 3), (2, 1)] {
+                    let se = e.stderr[(r, c)].hypot(truth.stderr[(r, c)]);
+                    let z = (e.value[(r, c)] - truth.value[(r, c)]) / se;
+                    sum_z2 += z * z;
+                    count += 1;
+                    if z.abs() > 3.0 {
+                        outside_3 += 1;
+                    }
+                }
+            }
+        }
+        let mean_z2 = sum_z2 / count as f64;
+        assert!(
+            (0.75..1.3).contains(&mean_z2),
+            "qmc {qmc}: mean z² = {mean_z2} over {count}"
+        );
+        assert!(
+            outside_3 <= count / 50,
+            "qmc {qmc}: {outside_3} of {count} beyond 3 se"
+        );
+    }
+}
+
+#[test]
+fn standard_error_falls_as_one_over_root_n() {
+    let base = mc_component(&carc(1)).clone();
+    let g = Geometry::from_degrees(60.0, 30.0, 0.0).unwrap();
+    for qmc in [false, true] {
+        let se = |n: usize| {
+            // Average over seeds so that the estimate of the error is itself precise.
+            (0..8)
+                .map(|s| {
+                    base.with_qmc(qmc)
+                        .with_samples(n)
+                        .with_seed(s)
+                        .estimate(&g)
+                        .stderr[(0, 0)]
+                        .powi(2)
+                })
+                .sum::<f64>()
+                .sqrt()
+        };
+        let ratio = se(1000) / se(16_000);
+        // Independent pairs: exactly 1/√N. Quasi-random points may do better, never worse.
+        let (lo, hi) = if qmc { (3.4, 8.0) } else { (3.4, 4.7) };
+        assert!((lo..hi).contains(&ratio), "qmc {qmc}: se ratio {ratio}");
+    }
+}
+
+#[test]
+fn grazing_directions_and_very_rough_surfaces_give_finite_values() {
+    for family in ["gaussian", "exponential"] {
+        for rms in [2.0, 3.5, 5.0, 20.0] {
+            let m = rough(1.5, family, rms, "rayleigh-hg", 300);
+            for (ti, ts, ps) in [
+                (89.99, 90.0, 0.0),
+                (89.99, -90.0, 0.0),
+                (0.0, 0.0, 0.0),
+                (0.0, 90.0, 33.0),
+                (89.9, 89.9, 90.0),
+                (60.0, 90.0, 180.0),
+            ] {
+                let g = Geometry::from_degrees(ti, ts, ps).unwrap();
+                let e = m.estimate(&g);
+                assert!(
+                    e.value.iter().chain(e.stderr.iter()).all(|x| x.is_finite()),
+                    "{family} {rms} {ti} {ts} {ps}: {}",
+                    e.value
+                );
+                assert!(e.value[(0, 0)] >= 0.0);
+                // A Mueller matrix of a physical sum: |m_ij| ≤ m00 for the first row/column.
+                for k in 1..4 {
+                    assert!(e.value[(0, k)].abs() <= e.value[(0, 0)] * (1.0 + 1e-12));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn same_seed_gives_bit_identical_results_on_any_number_of_threads() {
+    let m = carc(700);
+    let scan: Vec<Geometry> = (-89..=89)
+        .step_by(7)
+        .map(|t| Geometry::from_degrees(60.0, t as f64, 0.0).unwrap())
+        .chain(geometries())
+        .collect();
+    let run = |threads: usize| -> Vec<Estimate> {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| m.estimate_many(&scan))
+    };
+    let one = run(1);
+    let two = run(2);
+    let three = run(3);
+    assert_eq!(one, two);
+    assert_eq!(one, three);
+    // The same geometry evaluated alone gives the same numbers as in the scan.
+    for (g, e) in scan.iter().zip(&one) {
+        assert_eq!(m.estimate(g), *e);
+    }
+}
+
+#[test]
+fn different_seeds_give_different_estimates() {
+    let a = mc_component(&carc(500)).clone();
+    let g = Geometry::from_degrees(60.0, 20.0, 0.0).unwrap();
+    let (x, y) = (a.with_seed(1).estimate(&g), a.with_seed(2).estimate(&g));
+    assert_ne!(x.value, y.value);
+    // … but agree within their errors.
+    let d = (x.value[(0, 0)] - y.value[(0, 0)]).abs();
+    assert!(d < 5.0 * x.stderr[(0, 0)].hypot(y.stderr[(0, 0)]));
+}
+
+#[test]
+fn stokes_estimate_is_the_mueller_estimate_applied_to_the_incident_light() {
+    let m = carc(800);
+    let gs = geometries();
+    let s_in = nalgebra::Vector4::new(1.0, 0.0, 1.0, 0.0);
+    let stokes = m.stokes_many(&gs, &s_in, &|_| {});
+    let mueller = m.estimate_many(&gs);
+    for (s, e) in stokes.iter().zip(&mueller) {
+        let direct = e.value * s_in;
+        assert!((s.value - direct).abs().max() < 1e-15 * direct[0].abs());
+        // I = m00 + m02 combines two correlated elements; its error is positive and no
+        // larger than the sum of theirs.
+        assert!(s.stderr[0] > 0.0);
+        assert!(s.stderr[0] <= (e.stderr[(0, 0)] + e.stderr[(0, 2)]) * (1.0 + 1e-12));
+    }
+}
+
+#[test]
+fn elements_that_need_retardance_are_exactly_zero() {
+    // Below the critical angle every Fresnel transmission coefficient is real.
+    let m = carc(300);
+    for g in geometries() {
+        let e = m.estimate(&g);
+        for (r, c) in [(0, 3), (1, 3), (2, 3), (3, 0), (3, 1), (3, 2)] {
+            assert_eq!(e.value[(r, c)], 0.0);
+            assert_eq!(e.stderr[(r, c)], 0.0);
+        }
+    }
+}
+
+#[test]
+fn bad_samples_and_seeds_are_rejected_naming_the_key() {
+    let base = r#"
+        [[component]]
+        type = "rough-subsurface"
+        n = 1.5
+        slopes = { distribution = "exponential", rms = 2.0 }
+        g = 0.3
+        reflectance = 0.05
+    "#;
+    for (extra, key) in [
+        ("samples = 0", "samples"),
+        ("samples = -3", "samples"),
+        ("samples = 2.5", "samples"),
+        ("samples = \"many\"", "samples"),
+        ("samples = 100000000", "samples"),
+        ("seed = -1", "seed"),
+        ("seed = 0.5", "seed"),
+        ("albedo = 1.5", "albedo"),
+        ("phase = \"mie\"", "phase"),
+        ("shadowing = true", "shadowing"),
+    ] {
+        let err = parse_model(&format!("{base}{extra}\n"), "paint.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("paint.toml")
+                && msg.contains("rough-subsurface")
+                && msg.contains(&format!("'{key}'")),
+            "{extra}: {msg}"
+        );
+    }
+    let missing = base.replace("reflectance = 0.05", "");
+    let msg = parse_model(&missing, "paint.toml").unwrap_err().to_string();
+    assert!(
+        msg.contains("'reflectance'") && msg.contains("missing"),
+        "{msg}"
+    );
+    let transmission = format!("mode = \"transmission\"\n{base}");
+    assert!(parse_model(&transmission, "paint.toml").is_err());
+    // Defaults: 5000 samples, seed 1.
+    let m = parse_model(base, "paint.toml").unwrap();
+    assert_eq!(mc_component(&m).samples(), 5000);
+    assert_eq!(mc_component(&m).seed(), 1);
+}
