@@ -142,6 +142,11 @@ fn estimates_over_seeds_scatter_as_their_standard_errors_say() {
                 let e = base.with_seed(seed).estimate(&g);
                 for (r, c) in [(0, 0), (0, 1), (1, 1), (2, 2), (3, 3), (2, 1)] {
                     let se = e.stderr[(r, c)].hypot(truth.stderr[(r, c)]);
+                    if se == 0.0 {
+                        // In the plane of incidence m21 vanishes exactly, error and all.
+                        assert_eq!(e.value[(r, c)], truth.value[(r, c)]);
+                        continue;
+                    }
                     let z = (e.value[(r, c)] - truth.value[(r, c)]) / se;
                     sum_z2 += z * z;
                     count += 1;

@@ -30,9 +30,16 @@
 //!   exit side of each geometry one stream keyed by `(seed, θi, θs, φs)`. A geometry is
 //!   evaluated start to end on one thread, so results are bit-identical whatever the
 //!   number of threads, and the same whether a geometry is evaluated alone or in a scan.
-//! * Standard errors come from the sample variance of the per-pair values, pairs being
-//!   independent and identically distributed (a pair's incident and exit facets are drawn
-//!   from independent streams).
+//! * Variance reduction (chosen by measurement; README): the pairs are split into 16
+//!   replicates; in each, the *first* proposal of pair `q` on each side takes its uniforms
+//!   from point `q` of an 8-dimensional Kronecker sequence under a random shift of that
+//!   replicate (randomized quasi-Monte Carlo), and its acceptance test and any retries from
+//!   the side's stream, so every facet is still drawn exactly from its density. The
+//!   integrand is nearly a sum of an incident-side and an exit-side term, which such
+//!   points integrate much better than independent ones. In the plane of incidence each
+//!   pair is also averaged with its mirror image. The standard error is that of the mean
+//!   of the 16 independent replicates; [`RoughSubsurface::with_qmc`]`(false)` gives plain
+//!   independent pairs, with the error from their sample variance.
 
 use super::facet::facet_jones;
 use super::Estimate;
@@ -369,7 +376,6 @@ impl RoughSubsurface {
                 if k_t.z >= 0.0 {
                     return None;
                 }
-                let k_t = k_t.normalize();
                 let b_t = SpBasis::of(&k_t);
                 let (a_s, a_p) = power_amplitudes(cos_i, cos_t, n);
                 let jones = real_part(&facet_jones(
@@ -413,7 +419,7 @@ impl RoughSubsurface {
         if back.z >= 0.0 {
             return None;
         }
-        let k_in = -back.normalize();
+        let k_in = -back;
         let b_in = SpBasis::of(&k_in);
         // Binder → air with the air-side coefficients and factor n cos ι_b / cos ι_a: the
         // same power-normalized amplitudes as the way in (THEORY.md Sec. 9, step 3).
@@ -498,6 +504,8 @@ impl RoughSubsurface {
         let k_s = g.k_scattered(Mode::Reflection);
         let b_s = SpBasis::of(&k_s);
         let visible = VisibleSlopes::exiting(self.slopes, &k_s);
+        // sin φs is ~1e-16, not 0, at φs = 180° in radians.
+        let in_plane = k_s.y.abs() < 1e-12;
         let key = [
             self.seed,
             0xe417,
@@ -513,7 +521,17 @@ impl RoughSubsurface {
             let tilt = self.draw(&visible, &shifts, index, 5, &mut rng);
             let out = self.exit_crossing(tilt, &k_s, &b_s);
             if let (Some(inc), Some(out)) = (inc, out) {
-                visit(index, &self.pair(inc, &out));
+                let mut block = self.pair(inc, &out);
+                if in_plane {
+                    // The mirror image y → −y of a pair is as likely as the pair, and its
+                    // Mueller matrix is S M S, S = diag(1, 1, −1, −1); averaging the two
+                    // (antithetic pairs, for free) cancels the elements coupling (I, Q)
+                    // with (U, V), which vanish in the plane of incidence.
+                    for k in [2, 5, 6, 7] {
+                        block[k] = 0.0;
+                    }
+                }
+                visit(index, &block);
             }
         }
     }
@@ -559,7 +577,9 @@ impl RoughSubsurface {
         let mut point = [0.0; 5];
         for (k, x) in point.iter_mut().enumerate() {
             let v = shifts[rep][k] + q * KRONECKER[dim0 + k];
-            *x = v - v.floor();
+            // v ≥ 0 and far below 2⁵³: truncation is the floor, and a hardware conversion
+            // (`f64::floor` is a library call on baseline x86_64).
+            *x = v - (v as u64) as f64;
         }
         let first = visible.propose([point[0], point[1], point[2], point[3]]);
         if first.accept >= 1.0 || point[4] < first.accept {
