@@ -277,6 +277,7 @@ pub const COMPONENTS: &[ComponentSpec] = &[
             p("reflectance", "reflectance rho of the multiply scattering bulk", "", ParamKind::Number(UNIT), Default::Required),
             p("samples", "facet-normal pairs per geometry", "", ParamKind::Integer(SAMPLE_COUNT), Default::Number(5000.0)),
             p("seed", "random seed; the same seed gives the same result on any number of threads", "", ParamKind::Integer(SEED), Default::Number(1.0)),
+            p("sampling", "\"quasi-random\": randomized quasi-Monte Carlo first proposals in 32 replicates (~2.5x lower variance); \"independent\": independent pairs, as in the paper", "", ParamKind::Choice(&["quasi-random", "independent"]), Default::Name("quasi-random")),
             WEIGHT,
         ],
     },
@@ -702,15 +703,18 @@ fn read_component(
                 r.number("rho_v")?,
             ))
         }
-        "rough-subsurface" => Component::RoughSubsurface(RoughSubsurface::new(
-            r.number("n")?,
-            r.slopes()?,
-            r.phase()?,
-            r.number("albedo")?,
-            r.number("reflectance")?,
-            r.number("samples")? as usize,
-            r.number("seed")? as u64,
-        )),
+        "rough-subsurface" => Component::RoughSubsurface(
+            RoughSubsurface::new(
+                r.number("n")?,
+                r.slopes()?,
+                r.phase()?,
+                r.number("albedo")?,
+                r.number("reflectance")?,
+                r.number("samples")? as usize,
+                r.number("seed")? as u64,
+            )
+            .with_qmc(r.name("sampling")? == "quasi-random"),
+        ),
         other => unreachable!("spec table and reader disagree on {other}"),
     };
     Ok(Weighted {

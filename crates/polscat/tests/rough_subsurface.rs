@@ -312,6 +312,7 @@ fn bad_samples_and_seeds_are_rejected_naming_the_key() {
         ("albedo = 1.5", "albedo"),
         ("phase = \"mie\"", "phase"),
         ("shadowing = true", "shadowing"),
+        ("sampling = \"sobol\"", "sampling"),
     ] {
         let err = parse_model(&format!("{base}{extra}\n"), "paint.toml").unwrap_err();
         let msg = err.to_string();

@@ -30,7 +30,7 @@
 //!   exit side of each geometry one stream keyed by `(seed, θi, θs, φs)`. A geometry is
 //!   evaluated start to end on one thread, so results are bit-identical whatever the
 //!   number of threads, and the same whether a geometry is evaluated alone or in a scan.
-//! * Variance reduction (chosen by measurement; README): the pairs are split into 16
+//! * Variance reduction (chosen by measurement; README): the pairs are split into 32
 //!   replicates; in each, the *first* proposal of pair `q` on each side takes its uniforms
 //!   from point `q` of an 8-dimensional Kronecker sequence under a random shift of that
 //!   replicate (randomized quasi-Monte Carlo), and its acceptance test and any retries from
@@ -38,7 +38,7 @@
 //!   integrand is nearly a sum of an incident-side and an exit-side term, which such
 //!   points integrate much better than independent ones. In the plane of incidence each
 //!   pair is also averaged with its mirror image. The standard error is that of the mean
-//!   of the 16 independent replicates; [`RoughSubsurface::with_qmc`]`(false)` gives plain
+//!   of the 32 independent replicates; [`RoughSubsurface::with_qmc`]`(false)` gives plain
 //!   independent pairs, with the error from their sample variance.
 
 use super::facet::facet_jones;
@@ -56,7 +56,7 @@ use std::f64::consts::PI;
 pub const MAX_SAMPLES: usize = 2_000_000;
 
 /// The number of randomized replicates of the quasi-Monte Carlo estimate.
-const REPLICATES: usize = 16;
+const REPLICATES: usize = 32;
 
 /// Steps of the Kronecker sequence in 10 dimensions, `1/φ^k` (`φ` the positive root of
 /// `x¹¹ = x + 1`, the generalized golden ratio of dimension 10): dimensions 0–4 drive the
