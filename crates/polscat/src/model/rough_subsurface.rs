@@ -184,9 +184,10 @@ struct Crossing {
 /// the refracted direction and `cos ι_t`.
 #[inline]
 fn refract(k: &Vec3, normal: &Vec3, cos_i: f64, n: f64) -> (Vec3, f64) {
-    let sin2_t = (1.0 - cos_i * cos_i).max(0.0) / (n * n);
+    let inv_n = 1.0 / n;
+    let sin2_t = (1.0 - cos_i * cos_i).max(0.0) * (inv_n * inv_n);
     let cos_t = (1.0 - sin2_t).max(0.0).sqrt();
-    (k / n + normal * (cos_i / n - cos_t), cos_t)
+    (k * inv_n + normal * (cos_i * inv_n - cos_t), cos_t)
 }
 
 /// Fresnel transmission amplitudes from air at local angle `ι`, scaled by
@@ -464,12 +465,18 @@ impl RoughSubsurface {
                 // R_out diag(1, cos θ) R_in in the scattering-plane basis ê = unit(k₁ × k₂).
                 let cross = k1.cross(k2);
                 let len = cross.norm();
-                let e = if len > 1e-9 { cross / len } else { inc.basis.s };
-                let pi1 = k1.cross(&e);
-                let pi2 = k2.cross(&e);
+                let e = if len > 1e-9 {
+                    cross * (1.0 / len)
+                } else {
+                    inc.basis.s
+                };
+                // With π̂ = k × ê and (ŝ, p̂, k) right-handed, π̂·ŝ = −ê·p̂ and π̂·p̂ = ê·ŝ:
+                // both rotators follow from ê's components in the two s/p bases.
                 let (b1, b2) = (&inc.basis, &out.basis);
-                let r_in = [e.dot(&b1.s), e.dot(&b1.p), pi1.dot(&b1.s), pi1.dot(&b1.p)];
-                let r_out = [b2.s.dot(&e), b2.s.dot(&pi2), b2.p.dot(&e), b2.p.dot(&pi2)];
+                let (a, b) = (e.dot(&b1.s), e.dot(&b1.p));
+                let (c, d) = (e.dot(&b2.s), e.dot(&b2.p));
+                let r_in = [a, b, -b, a];
+                let r_out = [c, -d, d, c];
                 let inner = [r_in[0], r_in[1], r_in[2] * cos_theta, r_in[3] * cos_theta];
                 let j = mul(&out.jones, &mul(&mul(&r_out, &inner), &inc.jones));
                 let scale = self.single_factor * p_hg * 2.0 / (1.0 + cos_theta * cos_theta) * depth;
