@@ -336,3 +336,22 @@ fn bad_samples_and_seeds_are_rejected_naming_the_key() {
     assert_eq!(mc_component(&m).samples(), 5000);
     assert_eq!(mc_component(&m).seed(), 1);
 }
+
+#[test]
+fn many_angles_of_incidence_are_evaluated_in_input_order() {
+    // More distinct θi than are prepared at once, interleaved.
+    let m = carc(64);
+    let gs: Vec<Geometry> = (0..150)
+        .map(|k| {
+            let ti = ((k * 37) % 75) as f64 + 0.5;
+            Geometry::from_degrees(ti, (k % 60) as f64 - 30.0, 10.0).unwrap()
+        })
+        .collect();
+    let many = m.estimate_many(&gs);
+    let s_in = nalgebra::Vector4::new(1.0, 1.0, 0.0, 0.0);
+    let stokes = m.stokes_many(&gs, &s_in, &|_| {});
+    for ((g, e), s) in gs.iter().zip(&many).zip(&stokes) {
+        assert_eq!(*e, m.estimate(g));
+        assert!((s.value - e.value * s_in).abs().max() <= 1e-15 * e.value[(0, 0)]);
+    }
+}

@@ -236,15 +236,56 @@ impl Model {
             progress(geometries.len());
             return out;
         }
-        let prepared = self.prepare(geometries);
-        geometries
-            .par_iter()
-            .with_max_len(1)
-            .map(|g| {
-                let e = self.estimate_prepared(g, &prepared);
-                progress(1);
-                e
-            })
+        self.map_prepared(geometries, |g, prepared| {
+            let e = self.estimate_prepared(g, prepared);
+            progress(1);
+            e
+        })
+    }
+
+    /// Evaluates `f` at every geometry, in parallel, in input order, with the incident
+    /// sides of the Monte Carlo components drawn for its angle of incidence. Geometries are
+    /// taken in groups of at most [`THETA_GROUP`] distinct angles of incidence, so memory
+    /// stays bounded for geometry files with many of them.
+    fn map_prepared<T: Send>(
+        &self,
+        geometries: &[Geometry],
+        f: impl Fn(&Geometry, &Prepared) -> T + Sync,
+    ) -> Vec<T> {
+        let mut order: Vec<usize> = (0..geometries.len()).collect();
+        order.sort_by_key(|&i| geometries[i].theta_i.to_bits());
+        let mut out: Vec<Option<T>> = (0..geometries.len()).map(|_| None).collect();
+        let mut start = 0;
+        while start < order.len() {
+            // Extend the group until it holds THETA_GROUP distinct angles of incidence.
+            let mut end = start;
+            let mut distinct = 0;
+            let mut last = None;
+            while end < order.len() {
+                let bits = geometries[order[end]].theta_i.to_bits();
+                if last != Some(bits) {
+                    if distinct == THETA_GROUP {
+                        break;
+                    }
+                    distinct += 1;
+                    last = Some(bits);
+                }
+                end += 1;
+            }
+            let group: Vec<Geometry> = order[start..end].iter().map(|&i| geometries[i]).collect();
+            let prepared = self.prepare(&group);
+            let results: Vec<T> = group
+                .par_iter()
+                .with_max_len(1)
+                .map(|g| f(g, &prepared))
+                .collect();
+            for (&i, r) in order[start..end].iter().zip(results) {
+                out[i] = Some(r);
+            }
+            start = end;
+        }
+        out.into_iter()
+            .map(|r| r.expect("every geometry is in one group"))
             .collect()
     }
 
@@ -259,38 +300,40 @@ impl Model {
         s_in: &Stokes,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Vec<StokesEstimate> {
-        let prepared = self.prepare(geometries);
         let mc = self.is_monte_carlo();
+        let stokes_at = |g: &Geometry, prepared: &Prepared| {
+            let mut value = Stokes::zeros();
+            let mut var = Stokes::zeros();
+            for (index, w) in self.components.iter().enumerate() {
+                let (s, se) = match (&w.component, prepared.side(index, g.theta_i)) {
+                    (Component::RoughSubsurface(r), Some(side)) => r.stokes_with(side, g, s_in),
+                    (c, _) => {
+                        let e = c.estimate(g, self.mode);
+                        (e.value * s_in, Stokes::zeros())
+                    }
+                };
+                value += s * w.weight;
+                var += se.component_mul(&se) * (w.weight * w.weight);
+            }
+            StokesEstimate {
+                value,
+                stderr: var.map(f64::sqrt),
+            }
+        };
+        if mc {
+            return self.map_prepared(geometries, |g, prepared| {
+                let s = stokes_at(g, prepared);
+                progress(1);
+                s
+            });
+        }
+        let none = Prepared { sides: Vec::new() };
         let out = geometries
             .par_iter()
-            .with_min_len(if mc { 1 } else { 256 })
-            .with_max_len(if mc { 1 } else { usize::MAX })
-            .map(|g| {
-                let mut value = Stokes::zeros();
-                let mut var = Stokes::zeros();
-                for (index, w) in self.components.iter().enumerate() {
-                    let (s, se) = match (&w.component, prepared.side(index, g.theta_i)) {
-                        (Component::RoughSubsurface(r), Some(side)) => r.stokes_with(side, g, s_in),
-                        (c, _) => {
-                            let e = c.estimate(g, self.mode);
-                            (e.value * s_in, Stokes::zeros())
-                        }
-                    };
-                    value += s * w.weight;
-                    var += se.component_mul(&se) * (w.weight * w.weight);
-                }
-                if mc {
-                    progress(1);
-                }
-                StokesEstimate {
-                    value,
-                    stderr: var.map(f64::sqrt),
-                }
-            })
+            .with_min_len(256)
+            .map(|g| stokes_at(g, &none))
             .collect();
-        if !mc {
-            progress(geometries.len());
-        }
+        progress(geometries.len());
         out
     }
 
@@ -331,6 +374,10 @@ impl Model {
         }
     }
 }
+
+/// The largest number of distinct angles of incidence whose Monte Carlo incident sides
+/// are held in memory at once.
+pub const THETA_GROUP: usize = 32;
 
 /// A scattered Stokes vector with the standard error of each component.
 #[derive(Clone, Copy, Debug, PartialEq)]
