@@ -31,10 +31,10 @@
 //!   evaluated start to end on one thread, so results are bit-identical whatever the
 //!   number of threads, and the same whether a geometry is evaluated alone or in a scan.
 //! * Variance reduction (chosen by measurement; README): the pairs are split into 32
-//!   replicates; in each, the *first* proposal of pair `q` on each side takes its uniforms
-//!   from point `q` of an 8-dimensional Kronecker sequence under a random shift of that
-//!   replicate (randomized quasi-Monte Carlo), and its acceptance test and any retries from
-//!   the side's stream, so every facet is still drawn exactly from its density. The
+//!   replicates; in each, the *first* proposal of pair `q` on each side and its acceptance
+//!   test take their five uniforms from point `q` of a 10-dimensional Kronecker sequence
+//!   under a random shift of that replicate (randomized quasi-Monte Carlo), any retries
+//!   from the side's stream, so every facet is still drawn exactly from its density. The
 //!   integrand is nearly a sum of an incident-side and an exit-side term, which such
 //!   points integrate much better than independent ones. In the plane of incidence each
 //!   pair is also averaged with its mirror image. The standard error is that of the mean
