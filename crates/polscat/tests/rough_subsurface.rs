@@ -355,3 +355,21 @@ fn many_angles_of_incidence_are_evaluated_in_input_order() {
         assert!((s.value - e.value * s_in).abs().max() <= 1e-15 * e.value[(0, 0)]);
     }
 }
+
+#[test]
+fn few_samples_are_independent_pairs_with_their_own_error() {
+    let few = mc_component(&carc(50)).clone();
+    assert!(!few.uses_qmc() && few.replicates() == 1);
+    assert!(mc_component(&carc(5000)).uses_qmc());
+    let e = few.estimate(&Geometry::from_degrees(60.0, 10.0, 0.0).unwrap());
+    assert!(e.stderr[(0, 0)] > 0.0 && e.stderr[(0, 0)] < e.value[(0, 0)]);
+    // A single pair has no error estimate: zero, not NaN.
+    let one = few
+        .with_samples(1)
+        .estimate(&Geometry::from_degrees(60.0, 10.0, 0.0).unwrap());
+    assert!(one
+        .value
+        .iter()
+        .chain(one.stderr.iter())
+        .all(|x| x.is_finite()));
+}

@@ -546,11 +546,17 @@ impl RoughSubsurface {
     /// The number of independent replicates the pairs are split into: pair `i` belongs to
     /// replicate `i mod R`.
     pub fn replicates(&self) -> usize {
-        if self.qmc {
-            (self.samples / 4).clamp(1, REPLICATES)
+        if self.uses_qmc() {
+            REPLICATES
         } else {
             1
         }
+    }
+
+    /// Whether the quasi-random sampling is in effect: asked for, and with at least four
+    /// pairs per replicate (below that, independent pairs, whose error needs no replicates).
+    pub fn uses_qmc(&self) -> bool {
+        self.qmc && self.samples >= 4 * REPLICATES
     }
 
     /// The random shifts of each replicate for one side (dimensions `dim0..dim0+5` of the
@@ -576,7 +582,7 @@ impl RoughSubsurface {
         dim0: usize,
         rng: &mut Pcg64,
     ) -> [f64; 2] {
-        if !self.qmc {
+        if !self.uses_qmc() {
             return visible.sample(|| rng.gen::<f64>());
         }
         let r = shifts.len();
