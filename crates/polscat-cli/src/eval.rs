@@ -203,12 +203,12 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
             }
             write_table(&columns, rows.len(), a.format, |i, v| {
                 angles(i, v);
-                let (s, se) = (stokes[i].value, stokes[i].stderr);
+                let (s, se, cov) = (stokes[i].value, stokes[i].stderr, stokes[i].covariance);
                 let p = PolarizationParameters::of(&s);
                 v.extend(s.iter());
                 v.extend([p.brdf, p.eta, p.dop, p.docp]);
                 if a.stderr {
-                    let pe = PolarizationParameters::stderr_of(&s, &se);
+                    let pe = PolarizationParameters::stderr_with_covariance(&s, &cov);
                     v.extend(se.iter());
                     v.extend([pe.brdf, pe.eta, pe.dop, pe.docp]);
                 }

@@ -373,3 +373,70 @@ fn few_samples_are_independent_pairs_with_their_own_error() {
         .chain(one.stderr.iter())
         .all(|x| x.is_finite()));
 }
+
+#[test]
+fn polarization_parameters_scatter_as_their_standard_errors_say() {
+    // η, P and P_c of 45° light, with delta-method errors from the Stokes covariance.
+    use polscat::PolarizationParameters;
+    let s_in = nalgebra::Vector4::new(1.0, 0.0, 1.0, 0.0);
+    let gs: Vec<Geometry> = [-50.0, 0.0, 40.0, 75.0]
+        .iter()
+        .map(|&t| Geometry::from_degrees(60.0, t, 20.0).unwrap())
+        .collect();
+    for qmc in [true, false] {
+        let base = mc_component(&carc(1000)).with_qmc(qmc);
+        let truth_model = Model::new(
+            polscat::Mode::Reflection,
+            vec![polscat::Weighted {
+                weight: 1.0,
+                component: Component::RoughSubsurface(base.with_samples(64_000).with_seed(77)),
+            }],
+        )
+        .unwrap();
+        let truth = truth_model.stokes_many(&gs, &s_in, &|_| {});
+        let (mut sum_z2, mut count) = (0.0, 0);
+        for seed in 0..40 {
+            let m = Model::new(
+                polscat::Mode::Reflection,
+                vec![polscat::Weighted {
+                    weight: 1.0,
+                    component: Component::RoughSubsurface(base.with_seed(seed)),
+                }],
+            )
+            .unwrap();
+            for (e, t) in m.stokes_many(&gs, &s_in, &|_| {}).iter().zip(&truth) {
+                let (p, pt) = (
+                    PolarizationParameters::of(&e.value),
+                    PolarizationParameters::of(&t.value),
+                );
+                let se = PolarizationParameters::stderr_with_covariance(&e.value, &e.covariance);
+                let set = PolarizationParameters::stderr_with_covariance(&t.value, &t.covariance);
+                for (x, xt, s, st) in [
+                    (p.eta, pt.eta, se.eta, set.eta),
+                    (p.dop, pt.dop, se.dop, set.dop),
+                    (p.docp, pt.docp, se.docp, set.docp),
+                ] {
+                    if s.hypot(st) == 0.0 {
+                        // P_c of linear light: V = m33·0 is exactly zero here.
+                        assert_eq!(x, xt);
+                        continue;
+                    }
+                    let z = (x - xt) / s.hypot(st);
+                    sum_z2 += z * z;
+                    count += 1;
+                }
+                // The diagonal of the covariance is the square of the standard error.
+                for k in 0..4 {
+                    assert!(
+                        (e.covariance[(k, k)].sqrt() - e.stderr[k]).abs() <= 1e-12 * e.stderr[k]
+                    );
+                }
+            }
+        }
+        let mean_z2 = sum_z2 / count as f64;
+        assert!(
+            (0.7..1.4).contains(&mean_z2),
+            "qmc {qmc}: mean z² {mean_z2}"
+        );
+    }
+}

@@ -290,7 +290,7 @@ impl Model {
     }
 
     /// The scattered Stokes vectors `F S_in` at many geometries, in input order, with the
-    /// standard error of each Stokes component. For Monte Carlo components the error is
+    /// standard error of each Stokes component and their covariance. For Monte Carlo components the error is
     /// taken over the per-pair Stokes vectors, so it accounts for the correlation of the
     /// Mueller elements that a component combines (which adding the elements' errors in
     /// quadrature would not). `progress` as in [`Model::estimate_many_with_progress`].
@@ -303,21 +303,23 @@ impl Model {
         let mc = self.is_monte_carlo();
         let stokes_at = |g: &Geometry, prepared: &Prepared| {
             let mut value = Stokes::zeros();
-            let mut var = Stokes::zeros();
+            let mut covariance = Mueller::zeros();
             for (index, w) in self.components.iter().enumerate() {
-                let (s, se) = match (&w.component, prepared.side(index, g.theta_i)) {
+                let (s, cov) = match (&w.component, prepared.side(index, g.theta_i)) {
                     (Component::RoughSubsurface(r), Some(side)) => r.stokes_with(side, g, s_in),
                     (c, _) => {
                         let e = c.estimate(g, self.mode);
-                        (e.value * s_in, Stokes::zeros())
+                        (e.value * s_in, Mueller::zeros())
                     }
                 };
                 value += s * w.weight;
-                var += se.component_mul(&se) * (w.weight * w.weight);
+                // Components draw from independent streams: covariances add.
+                covariance += cov * (w.weight * w.weight);
             }
             StokesEstimate {
                 value,
-                stderr: var.map(f64::sqrt),
+                stderr: covariance.diagonal().map(|v| v.max(0.0).sqrt()),
+                covariance,
             }
         };
         if mc {
@@ -386,6 +388,10 @@ pub struct StokesEstimate {
     pub value: Stokes,
     /// The standard error of each component (sr⁻¹).
     pub stderr: Stokes,
+    /// The covariance matrix of the estimate of `(I, Q, U, V)` (sr⁻²); zero for
+    /// closed-form models. [`crate::PolarizationParameters::stderr_with_covariance`] turns
+    /// it into errors of the polarization parameters.
+    pub covariance: Mueller,
 }
 
 /// Incident sides drawn once for a batch of geometries: per component, sorted by the bits

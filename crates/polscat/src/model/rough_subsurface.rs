@@ -47,6 +47,7 @@ use crate::geometry::{Geometry, Mode};
 use crate::phase::{PhaseFunction, PhaseKind};
 use crate::polar::{internal_diffuse_reflectance, Complex, Mueller, SpBasis, Stokes, Vec3};
 use crate::slope::{normal_of_tilt, SlopeDistribution, VisibleSlopes};
+use nalgebra::Matrix4;
 use rand::Rng;
 use rand_pcg::Pcg64;
 use std::f64::consts::PI;
@@ -620,24 +621,57 @@ impl RoughSubsurface {
         self.estimate_with(&self.incident_side(g.theta_i), g)
     }
 
-    /// The scattered Stokes vector `F S` for incident Stokes `s_in` at one geometry, with
-    /// the standard error of each Stokes component taken over the pairs — so the
-    /// correlations between the Mueller elements a component combines are accounted for.
+    /// The scattered Stokes vector `F S` for incident Stokes `s_in` at one geometry and the
+    /// covariance matrix of its estimate, taken over the per-pair Stokes vectors (or the
+    /// replicate means) — so the correlations between the Mueller elements a component
+    /// combines, and between the components, are accounted for. The standard errors are
+    /// the square roots of its diagonal.
     pub fn stokes_with(
         &self,
         side: &IncidentSide,
         g: &Geometry,
         s_in: &Stokes,
-    ) -> (Stokes, Stokes) {
-        let (mean, se) = self.moments(side, g, |b| {
-            [
+    ) -> (Stokes, Matrix4<f64>) {
+        let stokes = |b: &Block| {
+            Stokes::new(
                 b[0] * s_in[0] + b[1] * s_in[1] + b[2] * s_in[2],
                 b[3] * s_in[0] + b[4] * s_in[1] + b[5] * s_in[2],
                 b[6] * s_in[0] + b[7] * s_in[1] + b[8] * s_in[2],
                 b[9] * s_in[3],
-            ]
+            )
+        };
+        let n = side.crossings.len() as f64;
+        let r = self.replicates();
+        let mut sums = vec![Stokes::zeros(); r];
+        // Independent pairs: the covariance of the pairs over n.
+        let mut cross = Matrix4::<f64>::zeros();
+        self.for_each_pair(side, g, |index, b| {
+            let v = stokes(b);
+            sums[index % r] += v;
+            if r == 1 {
+                cross += v * v.transpose();
+            }
         });
-        (Stokes::from(mean), Stokes::from(se))
+        let total: Stokes = sums.iter().sum();
+        let mean = total / n;
+        let cov = if r == 1 {
+            if n > 1.0 {
+                (cross - total * mean.transpose()) / (n * (n - 1.0))
+            } else {
+                Matrix4::zeros()
+            }
+        } else {
+            // Replicates: the covariance of a weighted mean of independent replicates.
+            let count = side.crossings.len();
+            let mut c = Matrix4::<f64>::zeros();
+            for (j, s) in sums.iter().enumerate() {
+                let m = ((count - j).div_ceil(r)) as f64;
+                let d = (s / m - mean) * (m / n);
+                c += d * d.transpose();
+            }
+            c * (r as f64 / (r - 1) as f64)
+        };
+        (mean, cov)
     }
 
     /// The mean of `f(pair)` over the pairs of a geometry and its standard error: from the

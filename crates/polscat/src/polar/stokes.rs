@@ -134,6 +134,46 @@ impl PolarizationParameters {
         }
     }
 
+    /// First-order (delta-method) standard errors of the parameters, given the covariance
+    /// matrix `cov` of the Stokes components (as a Monte Carlo estimate provides):
+    /// `var(p) = ∇pᵀ cov ∇p`. Where a parameter is not differentiable (no linear
+    /// polarization for `eta`, none at all for `dop`, `I = 0`) this falls back to
+    /// [`PolarizationParameters::stderr_of`] with the diagonal.
+    pub fn stderr_with_covariance(s: &Stokes, cov: &nalgebra::Matrix4<f64>) -> Self {
+        let (i, q, u, v) = (s[0], s[1], s[2], s[3]);
+        let diag = cov.diagonal().map(|x| x.max(0.0).sqrt());
+        let fallback = Self::stderr_of(s, &diag);
+        let spread = |g: Stokes| (g.transpose() * cov * g)[(0, 0)].max(0.0).sqrt();
+        let lin2 = q * q + u * u;
+        let p = (lin2 + v * v).sqrt();
+        let eta = if lin2 > 0.0 {
+            spread(Stokes::new(0.0, -0.5 * u / lin2, 0.5 * q / lin2, 0.0)).to_degrees()
+        } else {
+            fallback.eta
+        };
+        let (dop, docp) = if i != 0.0 {
+            let dop = if p > 0.0 {
+                spread(Stokes::new(
+                    -p / (i * i),
+                    q / (p * i),
+                    u / (p * i),
+                    v / (p * i),
+                ))
+            } else {
+                fallback.dop
+            };
+            (dop, spread(Stokes::new(-v / (i * i), 0.0, 0.0, 1.0 / i)))
+        } else {
+            (fallback.dop, fallback.docp)
+        };
+        PolarizationParameters {
+            brdf: diag[0],
+            eta,
+            dop,
+            docp,
+        }
+    }
+
     /// First-order (delta-method) standard errors of the parameters, given the standard
     /// errors of the Stokes components, taken as independent.
     pub fn stderr_of(s: &Stokes, se: &Stokes) -> Self {
