@@ -3,7 +3,7 @@
 use crate::output::{write_table, Format};
 use anyhow::{bail, Context};
 use polscat::data::{read_geometries, GeometryRow};
-use polscat::{load_model, Estimate, Polarization, PolarizationParameters, Stokes};
+use polscat::{load_model, Estimate, Mueller, Polarization, PolarizationParameters, Stokes};
 use std::path::PathBuf;
 
 /// Arguments of `polscat eval`.
@@ -114,11 +114,32 @@ pub fn plan_geometries(
 }
 
 /// The scattered Stokes vector of incident light `s_in` and its standard error (elements
-/// of `F` taken as independent).
+/// of `F` taken as independent; [`polscat::Model::stokes_many`] does better for Monte
+/// Carlo models, and `eval` uses that for them).
 pub fn stokes_of(e: &Estimate, s_in: &Stokes) -> (Stokes, Stokes) {
     let s = e.value * s_in;
     let var = e.stderr.component_mul(&e.stderr) * s_in.component_mul(s_in);
     (s, var.map(f64::sqrt))
+}
+
+/// A progress bar on stderr for Monte Carlo evaluations of `len` geometries, shown only
+/// when stderr is a terminal (hidden otherwise, so pipes and logs stay clean).
+pub fn progress_bar(model: &polscat::Model, len: usize) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !model.is_monte_carlo() || len < 2 || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(len as u64),
+        indicatif::ProgressDrawTarget::stderr_with_hz(10),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} geometries (eta {eta})",
+    ) {
+        bar.set_style(style);
+    }
+    bar.set_prefix("polscat eval");
+    bar
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
@@ -135,9 +156,43 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         &a.azimuth,
         a.geometry.as_deref(),
     )?;
-    // Each record is evaluated where it is formatted, in the parallel chunks of
-    // `write_table`: no table of estimates is held in memory.
-    let estimate = |i: usize| model.estimate(&rows[i].geometry);
+    let s_in = polarization.map(|p| p.stokes());
+    // Monte Carlo models are evaluated up front, grouped by angle of incidence so that the
+    // incident side is drawn once per scan, with a progress bar; closed-form models are
+    // evaluated where each record is formatted, in the parallel chunks of `write_table`,
+    // so no table of estimates is held in memory.
+    let (estimates, stokes) = if model.is_monte_carlo() {
+        let geometries: Vec<_> = rows.iter().map(|r| r.geometry).collect();
+        let bar = progress_bar(&model, geometries.len());
+        let tick = |k: usize| bar.inc(k as u64);
+        // With a polarization the Stokes vectors (and their errors) are estimated directly.
+        let out = match &s_in {
+            None => (
+                model.estimate_many_with_progress(&geometries, &tick),
+                Vec::new(),
+            ),
+            Some(s) => (Vec::new(), model.stokes_many(&geometries, s, &tick)),
+        };
+        bar.finish_and_clear();
+        out
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    let estimate = |i: usize| match estimates.get(i) {
+        Some(e) => *e,
+        None => model.estimate(&rows[i].geometry),
+    };
+    let stokes_at = |i: usize, s_in: &Stokes| match stokes.get(i) {
+        Some(s) => (s.value, s.stderr, s.covariance),
+        None => {
+            let (value, stderr) = stokes_of(&estimate(i), s_in);
+            (
+                value,
+                stderr,
+                Mueller::from_diagonal(&stderr.component_mul(&stderr)),
+            )
+        }
+    };
 
     let mut columns: Vec<String> = ["theta_i", "theta_s", "phi_s"]
         .iter()
@@ -147,7 +202,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         let (ti, ts, ps) = rows[i].evaluated_degrees();
         v.extend([ti, ts, ps]);
     };
-    match polarization {
+    match s_in {
         None => {
             columns.extend((0..16).map(|k| format!("m{}{}", k / 4, k % 4)));
             if a.stderr {
@@ -166,21 +221,20 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
                 }
             })
         }
-        Some(pol) => {
+        Some(ref s_in) => {
             let names = ["I", "Q", "U", "V", "brdf", "eta", "dop", "docp"];
             columns.extend(names.iter().map(|s| s.to_string()));
             if a.stderr {
                 columns.extend(names.iter().map(|s| format!("{s}_se")));
             }
-            let s_in = pol.stokes();
             write_table(&columns, rows.len(), a.format, |i, v| {
                 angles(i, v);
-                let (s, se) = stokes_of(&estimate(i), &s_in);
+                let (s, se, cov) = stokes_at(i, s_in);
                 let p = PolarizationParameters::of(&s);
                 v.extend(s.iter());
                 v.extend([p.brdf, p.eta, p.dop, p.docp]);
                 if a.stderr {
-                    let pe = PolarizationParameters::stderr_of(&s, &se);
+                    let pe = PolarizationParameters::stderr_with_covariance(&s, &cov);
                     v.extend(se.iter());
                     v.extend([pe.brdf, pe.eta, pe.dop, pe.docp]);
                 }

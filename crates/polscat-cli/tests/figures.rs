@@ -453,7 +453,6 @@ fn paper_fig2_writes_the_white_and_red_paint_figures() {
 }
 
 #[test]
-#[ignore = "needs rough-subsurface"]
 fn paper_fig3_writes_the_carc_figure() {
     let dir = scratch("fig3");
     ok(&["paper", "fig3", "--out", dir.to_str().unwrap()]);

@@ -10,7 +10,8 @@
 
 use crate::geometry::Mode;
 use crate::model::{
-    Component, Diffuse, Facet, Lambertian, MaxwellBeard, Model, ModelError, SingleScatter, Weighted,
+    Component, Diffuse, Facet, Lambertian, MaxwellBeard, Model, ModelError, RoughSubsurface,
+    SingleScatter, Weighted, MAX_SAMPLES,
 };
 use crate::phase::{HenyeyGreenstein, PhaseFunction, PhaseKind};
 use crate::slope::{SlopeDistribution, SlopeFamily};
@@ -87,6 +88,9 @@ const MULTIPLIER: Range = Range::new(0.0, false, 1e6, false);
 const SHADOW_ANGLE: Range = Range::new(1e-6, false, 1e6, false);
 const SLOPE_RMS: Range = Range::new(1e-12, false, 1e6, false);
 const ASYMMETRY: Range = Range::new(-1.0, true, 1.0, true);
+const SAMPLE_COUNT: Range = Range::new(1.0, false, MAX_SAMPLES as f64, false);
+/// Seeds are whole numbers that fit in 53 bits, so they survive a float round trip.
+const SEED: Range = Range::new(0.0, false, 9_007_199_254_740_992.0, false);
 
 /// What values a parameter takes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -268,6 +272,23 @@ pub const COMPONENTS: &[ComponentSpec] = &[
             p("tau", "obscuration parameter tau", "rad", ParamKind::Number(SHADOW_ANGLE), Default::Number(0.25)),
             p("rho_d", "Lambertian reflectance term", "", ParamKind::Number(UNIT), Default::Number(0.0)),
             p("rho_v", "volumetric term", "sr^-1", ParamKind::Number(MULTIPLIER), Default::Number(0.0)),
+            WEIGHT,
+        ],
+    },
+    ComponentSpec {
+        type_name: "rough-subsurface",
+        doc: "Monte Carlo single + diffuse volume scattering beneath the rough surface, light crossing it at two different facets (THEORY Sec. 9); add a facet component for the direct reflection",
+        modes: &[Mode::Reflection],
+        params: &[
+            N_REAL,
+            SLOPES,
+            G,
+            PHASE,
+            ALBEDO,
+            p("reflectance", "reflectance rho of the multiply scattering bulk", "", ParamKind::Number(UNIT), Default::Required),
+            p("samples", "facet-normal pairs per geometry", "", ParamKind::Integer(SAMPLE_COUNT), Default::Number(5000.0)),
+            p("seed", "random seed; the same seed gives the same result on any number of threads", "", ParamKind::Integer(SEED), Default::Number(1.0)),
+            p("sampling", "\"quasi-random\": randomized quasi-Monte Carlo first proposals in 32 replicates, ~2.5x lower variance (from 128 samples on; fewer are independent pairs); \"independent\": independent pairs, as in the paper", "", ParamKind::Choice(&["quasi-random", "independent"]), Default::Name("quasi-random")),
             WEIGHT,
         ],
     },
@@ -717,6 +738,18 @@ fn read_component(
                 r.number("rho_v")?,
             ))
         }
+        "rough-subsurface" => Component::RoughSubsurface(
+            RoughSubsurface::new(
+                r.number("n")?,
+                r.slopes()?,
+                r.phase()?,
+                r.number("albedo")?,
+                r.number("reflectance")?,
+                r.number("samples")? as usize,
+                r.number("seed")? as u64,
+            )
+            .with_qmc(r.name("sampling")? == "quasi-random"),
+        ),
         other => unreachable!("spec table and reader disagree on {other}"),
     };
     Ok(Weighted {

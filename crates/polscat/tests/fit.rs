@@ -281,7 +281,6 @@ fn mueller_elements_alone_determine_the_weights() {
 }
 
 #[test]
-#[ignore = "needs rough-subsurface"]
 fn a_rough_subsurface_component_is_fitted_with_common_random_numbers() {
     const MC_TRUTH: &str = r#"
 [[component]]

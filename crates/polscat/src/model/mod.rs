@@ -7,14 +7,16 @@
 
 mod facet;
 mod maxwell_beard;
+mod rough_subsurface;
 mod subsurface;
 
 pub use facet::Facet;
 pub use maxwell_beard::MaxwellBeard;
+pub use rough_subsurface::{IncidentSide, RoughSubsurface, MAX_SAMPLES};
 pub use subsurface::{Diffuse, SingleScatter};
 
 use crate::geometry::{Geometry, Mode};
-use crate::polar::Mueller;
+use crate::polar::{Mueller, Stokes};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
@@ -71,6 +73,8 @@ pub enum Component {
     Lambertian(Lambertian),
     /// The Maxwell–Beard engineering model.
     MaxwellBeard(MaxwellBeard),
+    /// Volume scattering beneath the rough surface, by Monte Carlo (THEORY.md Sec. 9).
+    RoughSubsurface(RoughSubsurface),
 }
 
 impl Component {
@@ -82,6 +86,7 @@ impl Component {
             Component::Diffuse(_) => "diffuse",
             Component::Lambertian(_) => "lambertian",
             Component::MaxwellBeard(_) => "maxwell-beard",
+            Component::RoughSubsurface(_) => "rough-subsurface",
         }
     }
 
@@ -96,12 +101,16 @@ impl Component {
     /// The estimate at one geometry in a supported mode.
     #[inline]
     pub fn estimate(&self, g: &Geometry, mode: Mode) -> Estimate {
+        if let Component::RoughSubsurface(r) = self {
+            return r.estimate(g);
+        }
         Estimate::exact(match self {
             Component::Facet(f) => f.mueller(g, mode),
             Component::SingleScatter(s) => s.mueller(g),
             Component::Diffuse(d) => d.mueller(g),
             Component::Lambertian(l) => l.mueller(),
             Component::MaxwellBeard(m) => m.mueller(g),
+            Component::RoughSubsurface(_) => unreachable!("handled above"),
         })
     }
 }
@@ -204,10 +213,208 @@ impl Model {
 
     /// Estimates at many geometries, in parallel over all cores, in input order.
     pub fn estimate_many(&self, geometries: &[Geometry]) -> Vec<Estimate> {
-        geometries
+        self.estimate_many_with_progress(geometries, &|_| {})
+    }
+
+    /// Whether any component is a Monte Carlo estimate (so evaluation may take a while and
+    /// carries standard errors).
+    pub fn is_monte_carlo(&self) -> bool {
+        self.components
+            .iter()
+            .any(|w| matches!(w.component, Component::RoughSubsurface(_)))
+    }
+
+    /// [`Model::estimate_many`], calling `progress(k)` each time `k` more geometries are
+    /// done (from any thread; the counts add up to `geometries.len()`), for a front end's
+    /// progress display.
+    ///
+    /// Work shared by a scan is done once: the incident side of each Monte Carlo
+    /// component is drawn once per distinct angle of incidence. Results do not depend on
+    /// the number of threads.
+    pub fn estimate_many_with_progress(
+        &self,
+        geometries: &[Geometry],
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Vec<Estimate> {
+        if !self.is_monte_carlo() {
+            let out = geometries
+                .par_iter()
+                .with_min_len(256)
+                .map(|g| self.estimate(g))
+                .collect();
+            progress(geometries.len());
+            return out;
+        }
+        self.map_prepared(geometries, |g, prepared| {
+            let e = self.estimate_prepared(g, prepared);
+            progress(1);
+            e
+        })
+    }
+
+    /// Evaluates `f` at every geometry, in parallel, in input order, with the incident
+    /// sides of the Monte Carlo components drawn for its angle of incidence. Geometries are
+    /// taken in groups of at most [`THETA_GROUP`] distinct angles of incidence, so memory
+    /// stays bounded for geometry files with many of them.
+    fn map_prepared<T: Send>(
+        &self,
+        geometries: &[Geometry],
+        f: impl Fn(&Geometry, &Prepared) -> T + Sync,
+    ) -> Vec<T> {
+        let mut order: Vec<usize> = (0..geometries.len()).collect();
+        order.sort_by_key(|&i| geometries[i].theta_i.to_bits());
+        let mut out: Vec<Option<T>> = (0..geometries.len()).map(|_| None).collect();
+        let mut start = 0;
+        while start < order.len() {
+            // Extend the group until it holds THETA_GROUP distinct angles of incidence.
+            let mut end = start;
+            let mut distinct = 0;
+            let mut last = None;
+            while end < order.len() {
+                let bits = geometries[order[end]].theta_i.to_bits();
+                if last != Some(bits) {
+                    if distinct == THETA_GROUP {
+                        break;
+                    }
+                    distinct += 1;
+                    last = Some(bits);
+                }
+                end += 1;
+            }
+            let group: Vec<Geometry> = order[start..end].iter().map(|&i| geometries[i]).collect();
+            let prepared = self.prepare(&group);
+            let results: Vec<T> = group
+                .par_iter()
+                .with_max_len(1)
+                .map(|g| f(g, &prepared))
+                .collect();
+            for (&i, r) in order[start..end].iter().zip(results) {
+                out[i] = Some(r);
+            }
+            start = end;
+        }
+        out.into_iter()
+            .map(|r| r.expect("every geometry is in one group"))
+            .collect()
+    }
+
+    /// The scattered Stokes vectors `F S_in` at many geometries, in input order, with the
+    /// standard error of each Stokes component and their covariance. For Monte Carlo components the error is
+    /// taken over the per-pair Stokes vectors, so it accounts for the correlation of the
+    /// Mueller elements that a component combines (which adding the elements' errors in
+    /// quadrature would not). `progress` as in [`Model::estimate_many_with_progress`].
+    pub fn stokes_many(
+        &self,
+        geometries: &[Geometry],
+        s_in: &Stokes,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Vec<StokesEstimate> {
+        let mc = self.is_monte_carlo();
+        let stokes_at = |g: &Geometry, prepared: &Prepared| {
+            let mut value = Stokes::zeros();
+            let mut covariance = Mueller::zeros();
+            for (index, w) in self.components.iter().enumerate() {
+                let (s, cov) = match (&w.component, prepared.side(index, g.theta_i)) {
+                    (Component::RoughSubsurface(r), Some(side)) => r.stokes_with(side, g, s_in),
+                    (c, _) => {
+                        let e = c.estimate(g, self.mode);
+                        (e.value * s_in, Mueller::zeros())
+                    }
+                };
+                value += s * w.weight;
+                // Components draw from independent streams: covariances add.
+                covariance += cov * (w.weight * w.weight);
+            }
+            StokesEstimate {
+                value,
+                stderr: covariance.diagonal().map(|v| v.max(0.0).sqrt()),
+                covariance,
+            }
+        };
+        if mc {
+            return self.map_prepared(geometries, |g, prepared| {
+                let s = stokes_at(g, prepared);
+                progress(1);
+                s
+            });
+        }
+        let none = Prepared { sides: Vec::new() };
+        let out = geometries
             .par_iter()
             .with_min_len(256)
-            .map(|g| self.estimate(g))
-            .collect()
+            .map(|g| stokes_at(g, &none))
+            .collect();
+        progress(geometries.len());
+        out
+    }
+
+    /// Draws, for every Monte Carlo component, the incident side of each distinct angle of
+    /// incidence among `geometries`.
+    fn prepare(&self, geometries: &[Geometry]) -> Prepared {
+        let mut thetas: Vec<u64> = geometries.iter().map(|g| g.theta_i.to_bits()).collect();
+        thetas.sort_unstable();
+        thetas.dedup();
+        let sides = self
+            .components
+            .iter()
+            .map(|w| match &w.component {
+                Component::RoughSubsurface(r) => thetas
+                    .par_iter()
+                    .map(|&t| (t, r.incident_side(f64::from_bits(t))))
+                    .collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        Prepared { sides }
+    }
+
+    fn estimate_prepared(&self, g: &Geometry, prepared: &Prepared) -> Estimate {
+        let mut value = Mueller::zeros();
+        let mut var = Mueller::zeros();
+        for (index, w) in self.components.iter().enumerate() {
+            let e = match (&w.component, prepared.side(index, g.theta_i)) {
+                (Component::RoughSubsurface(r), Some(side)) => r.estimate_with(side, g),
+                (c, _) => c.estimate(g, self.mode),
+            };
+            value += e.value * w.weight;
+            var += e.stderr.component_mul(&e.stderr) * (w.weight * w.weight);
+        }
+        Estimate {
+            value,
+            stderr: var.map(f64::sqrt),
+        }
+    }
+}
+
+/// The largest number of distinct angles of incidence whose Monte Carlo incident sides
+/// are held in memory at once.
+pub const THETA_GROUP: usize = 32;
+
+/// A scattered Stokes vector with the standard error of each component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StokesEstimate {
+    /// `F S_in` (Stokes radiance per unit incident irradiance, sr⁻¹).
+    pub value: Stokes,
+    /// The standard error of each component (sr⁻¹).
+    pub stderr: Stokes,
+    /// The covariance matrix of the estimate of `(I, Q, U, V)` (sr⁻²); zero for
+    /// closed-form models. [`crate::PolarizationParameters::stderr_with_covariance`] turns
+    /// it into errors of the polarization parameters.
+    pub covariance: Mueller,
+}
+
+/// Incident sides drawn once for a batch of geometries: per component, sorted by the bits
+/// of `θi`.
+struct Prepared {
+    sides: Vec<Vec<(u64, IncidentSide)>>,
+}
+
+impl Prepared {
+    fn side(&self, component: usize, theta_i: f64) -> Option<&IncidentSide> {
+        let list = self.sides.get(component)?;
+        let bits = theta_i.to_bits();
+        list.binary_search_by_key(&bits, |(t, _)| *t)
+            .ok()
+            .map(|i| &list[i].1)
     }
 }
