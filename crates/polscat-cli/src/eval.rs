@@ -116,9 +116,7 @@ pub fn plan_geometries(
 /// The scattered Stokes vector of incident light `s_in` and its standard error (elements
 /// of `F` taken as independent).
 pub fn stokes_of(e: &Estimate, s_in: &Stokes) -> (Stokes, Stokes) {
-    let s = e.value * s_in;
-    let var = e.stderr.component_mul(&e.stderr) * s_in.component_mul(s_in);
-    (s, var.map(f64::sqrt))
+    e.stokes(s_in)
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {

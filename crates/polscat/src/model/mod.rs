@@ -14,7 +14,7 @@ pub use maxwell_beard::MaxwellBeard;
 pub use subsurface::{Diffuse, SingleScatter};
 
 use crate::geometry::{Geometry, Mode};
-use crate::polar::Mueller;
+use crate::polar::{Mueller, Stokes};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
@@ -35,6 +35,15 @@ impl Estimate {
             value,
             stderr: Mueller::zeros(),
         }
+    }
+
+    /// The scattered Stokes vector `F·S` for incident light `s_in` (THEORY.md Sec. 2), with
+    /// its standard error, the elements of `F` taken as independent:
+    /// `se_r = sqrt(Σ_c (se_rc · s_c)²)`.
+    pub fn stokes(&self, s_in: &Stokes) -> (Stokes, Stokes) {
+        let s = self.value * s_in;
+        let var = self.stderr.component_mul(&self.stderr) * s_in.component_mul(s_in);
+        (s, var.map(f64::sqrt))
     }
 }
 
@@ -94,7 +103,9 @@ impl Component {
     }
 
     /// The estimate at one geometry in a supported mode.
-    #[inline]
+    // Always inlined, so that the zero standard errors of the closed-form components cost
+    // nothing where only the value is used (`Model::mueller`).
+    #[inline(always)]
     pub fn estimate(&self, g: &Geometry, mode: Mode) -> Estimate {
         Estimate::exact(match self {
             Component::Facet(f) => f.mueller(g, mode),
@@ -188,9 +199,14 @@ impl Model {
         }
     }
 
-    /// The Mueller-matrix BRDF (or BTDF) at one geometry.
+    /// The Mueller-matrix BRDF (or BTDF) at one geometry: [`Model::estimate`]'s value,
+    /// without the work of combining standard errors.
     pub fn mueller(&self, g: &Geometry) -> Mueller {
-        self.estimate(g).value
+        let mut value = Mueller::zeros();
+        for w in &self.components {
+            value += w.component.estimate(g, self.mode).value * w.weight;
+        }
+        value
     }
 
     /// Estimates at many geometries, in parallel over all cores, in input order.

@@ -1,0 +1,449 @@
+//! `polscat._polscat`: the polscat models on numpy arrays.
+//!
+//! One class, [`Model`], built from a model file, model-file text or a dict of the same
+//! shape, and evaluated on arrays of angles in degrees that broadcast against each other
+//! as numpy's arguments do. The geometries are validated and converted while the GIL is
+//! held; the evaluation itself runs with the GIL released, in parallel over all cores,
+//! and writes straight into the arrays that are returned.
+
+use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyArrayMethods};
+use polscat::config::{model_from_table, parse_model};
+use polscat::{
+    load_model, Estimate, Geometry, GeometryError, Polarization, PolarizationParameters, Stokes,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Geometries per parallel task; arrays of at most this many are evaluated on the calling
+/// thread.
+const BLOCK: usize = 512;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// The numpy broadcast shape of `shapes`, or `None` if they do not broadcast.
+fn broadcast_shape(shapes: &[&[usize]]) -> Option<Vec<usize>> {
+    let ndim = shapes.iter().map(|s| s.len()).max().unwrap_or(0);
+    let mut out = vec![1; ndim];
+    for s in shapes {
+        for (o, &d) in out[ndim - s.len()..].iter_mut().zip(s.iter()) {
+            if *o == 1 {
+                *o = d;
+            } else if d != 1 && d != *o {
+                return None;
+            }
+        }
+    }
+    Some(out)
+}
+
+/// The multi-index of flat (row-major) position `flat` in `shape`.
+fn unravel(mut flat: usize, shape: &[usize]) -> Vec<usize> {
+    let mut index = vec![0; shape.len()];
+    for (i, &d) in index.iter_mut().zip(shape).rev() {
+        *i = flat % d;
+        flat /= d;
+    }
+    index
+}
+
+/// Broadcast angle arrays (degrees), flattened in row-major order.
+struct Geometries {
+    shape: Vec<usize>,
+    theta_i: Vec<f64>,
+    theta_s: Vec<f64>,
+    phi_s: Vec<f64>,
+}
+
+impl Geometries {
+    fn new(
+        theta_i: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+        theta_s: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+        phi_s: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+    ) -> PyResult<Self> {
+        let (a, b, c) = (theta_i.as_array(), theta_s.as_array(), phi_s.as_array());
+        let shape = broadcast_shape(&[a.shape(), b.shape(), c.shape()]).ok_or_else(|| {
+            value_error(format!(
+                "theta_i, theta_s and phi_s do not broadcast together: shapes {:?}, {:?}, {:?}",
+                a.shape(),
+                b.shape(),
+                c.shape()
+            ))
+        })?;
+        let n: usize = shape.iter().product();
+        let flat = |v: &numpy::ndarray::ArrayViewD<'_, f64>| -> Vec<f64> {
+            match v.as_slice() {
+                // Contiguous and already of the full shape: one copy.
+                Some(x) if x.len() == n => x.to_vec(),
+                _ => v
+                    .broadcast(shape.clone())
+                    .expect("a shape broadcast_shape accepted")
+                    .iter()
+                    .copied()
+                    .collect(),
+            }
+        };
+        Ok(Geometries {
+            theta_i: flat(&a),
+            theta_s: flat(&b),
+            phi_s: flat(&c),
+            shape,
+        })
+    }
+
+    /// The geometry at flat position `k`.
+    #[inline]
+    fn geometry(&self, k: usize) -> Result<Geometry, GeometryError> {
+        Geometry::from_degrees(self.theta_i[k], self.theta_s[k], self.phi_s[k])
+    }
+
+    /// The error of the first invalid geometry, with its index.
+    fn first_error(&self) -> PyErr {
+        for k in 0..self.theta_i.len() {
+            if let Err(e) = self.geometry(k) {
+                return if self.shape.is_empty() {
+                    value_error(e)
+                } else {
+                    value_error(format!("{e}, at index {:?}", unravel(k, &self.shape)))
+                };
+            }
+        }
+        unreachable!("first_error is called only when a geometry was invalid")
+    }
+
+    /// Output arrays of `widths[k]` numbers per geometry, filled by `write(estimate, j,
+    /// outputs)` (which fills slot `j` of each output), evaluated without the GIL and in
+    /// parallel for large arrays. The standard errors of the estimates are computed only
+    /// if `with_stderr`; otherwise they are zero.
+    ///
+    /// # Errors
+    /// ValueError naming the first invalid geometry.
+    fn evaluate<F>(
+        &self,
+        py: Python<'_>,
+        model: &polscat::Model,
+        widths: &[usize],
+        with_stderr: bool,
+        write: F,
+    ) -> PyResult<Vec<Vec<f64>>>
+    where
+        F: Fn(&Estimate, usize, &mut [&mut [f64]]) + Sync,
+    {
+        let invalid = AtomicBool::new(false);
+        let outputs = py.detach(|| {
+            let n = self.theta_i.len();
+            let mut outputs: Vec<Vec<f64>> = widths.iter().map(|w| vec![0.0; n * w]).collect();
+            let mut blocks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(BLOCK))
+                .map(|_| Vec::with_capacity(widths.len()))
+                .collect();
+            for (out, &w) in outputs.iter_mut().zip(widths) {
+                for (block, chunk) in blocks.iter_mut().zip(out.chunks_mut(BLOCK * w)) {
+                    block.push(chunk);
+                }
+            }
+            let run = |(b, mut slices): (usize, Vec<&mut [f64]>)| {
+                let start = b * BLOCK;
+                for (j, k) in (start..(start + BLOCK).min(n)).enumerate() {
+                    let Ok(g) = self.geometry(k) else {
+                        invalid.store(true, Ordering::Relaxed);
+                        return;
+                    };
+                    let e = if with_stderr {
+                        model.estimate(&g)
+                    } else {
+                        Estimate::exact(model.mueller(&g))
+                    };
+                    write(&e, j, &mut slices);
+                }
+            };
+            if blocks.len() <= 1 {
+                blocks.into_iter().enumerate().for_each(run);
+            } else {
+                blocks.into_par_iter().enumerate().for_each(run);
+            }
+            outputs
+        });
+        if invalid.load(Ordering::Relaxed) {
+            return Err(self.first_error());
+        }
+        Ok(outputs)
+    }
+
+    /// A flat output as an array of shape `self.shape + tail`.
+    fn array<'py>(
+        &self,
+        py: Python<'py>,
+        data: Vec<f64>,
+        tail: &[usize],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let mut shape = self.shape.clone();
+        shape.extend_from_slice(tail);
+        Ok(PyArray1::from_vec(py, data).reshape(shape)?.into_any())
+    }
+}
+
+/// Writes a Mueller matrix row-major (nalgebra stores it column-major).
+#[inline]
+fn put_mueller(m: &polscat::Mueller, out: &mut [f64]) {
+    for r in 0..4 {
+        for c in 0..4 {
+            out[4 * r + c] = m[(r, c)];
+        }
+    }
+}
+
+/// The incident polarization of a `polarization=` argument: a name as on the command
+/// line (`s`, `p`, `45`, `-45`, `R`, `L`, `unpolarized`, `"I,Q,U,V"`) or four numbers.
+fn polarization(arg: Option<&Bound<'_, PyAny>>) -> PyResult<Stokes> {
+    let pol = match arg {
+        None => Polarization::Plus45,
+        Some(a) => {
+            let text = if let Ok(s) = a.cast::<PyString>() {
+                s.to_str()?.to_string()
+            } else if let Ok(v) = a.extract::<Vec<f64>>() {
+                v.iter().map(f64::to_string).collect::<Vec<_>>().join(",")
+            } else {
+                a.str()?.to_str()?.to_string()
+            };
+            text.parse::<Polarization>()
+                .map_err(|e| value_error(format!("polarization: {e}")))?
+        }
+    };
+    Ok(pol.stokes())
+}
+
+/// A Python value as a TOML value; `key` (dotted) names it in errors.
+fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    Ok(if v.is_instance_of::<PyBool>() {
+        toml::Value::Boolean(v.extract()?)
+    } else if v.is_instance_of::<PyInt>() {
+        toml::Value::Integer(
+            v.extract()
+                .map_err(|_| value_error(format!("<dict>: key '{key}': integer out of range")))?,
+        )
+    } else if v.is_instance_of::<PyFloat>() {
+        toml::Value::Float(v.extract()?)
+    } else if let Ok(s) = v.cast::<PyString>() {
+        toml::Value::String(s.to_str()?.to_string())
+    } else if let Ok(d) = v.cast::<PyDict>() {
+        toml::Value::Table(toml_table(d, key)?)
+    } else if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let mut items = Vec::new();
+        for (i, item) in v.try_iter()?.enumerate() {
+            items.push(toml_value(&item?, &format!("{key}[{i}]"))?);
+        }
+        toml::Value::Array(items)
+    } else if v.hasattr("__index__")? {
+        // numpy integers
+        toml::Value::Integer(
+            v.extract()
+                .map_err(|_| value_error(format!("<dict>: key '{key}': integer out of range")))?,
+        )
+    } else if let Ok(x) = v.extract::<f64>() {
+        // numpy floating-point scalars
+        toml::Value::Float(x)
+    } else {
+        return Err(value_error(format!(
+            "<dict>: key '{key}': a value of type '{}' has no model-file form \
+             (expected a number, string, bool, dict or list)",
+            v.get_type().name()?
+        )));
+    })
+}
+
+fn toml_table(d: &Bound<'_, PyDict>, prefix: &str) -> PyResult<toml::Table> {
+    let mut table = toml::Table::new();
+    for (k, v) in d.iter() {
+        let k: String = k.extract().map_err(|_| {
+            value_error(format!(
+                "<dict>: keys must be strings, got {} in '{prefix}'",
+                k.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })?;
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        table.insert(k, toml_value(&v, &path)?);
+    }
+    Ok(table)
+}
+
+/// An incoherent sum of scattering components, as a model file describes it.
+///
+/// Build one with `Model.from_file`, `Model.from_toml` or `Model.from_dict`; evaluate it
+/// with `mueller`, `stokes` and `parameters`. Angles are in degrees and broadcast against
+/// each other; a negative theta_s is the signed in-plane convention (polar angle
+/// |theta_s| at azimuth phi_s + 180°). Invalid models, angles or polarizations raise
+/// ValueError with the command line's message.
+#[pyclass(module = "polscat", frozen)]
+struct Model {
+    inner: polscat::Model,
+}
+
+#[pymethods]
+impl Model {
+    /// Reads and validates a model file (TOML).
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        Ok(Model {
+            inner: load_model(&path).map_err(value_error)?,
+        })
+    }
+
+    /// Parses and validates model-file text; `origin` names it in error messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, origin = "<string>"))]
+    fn from_toml(text: &str, origin: &str) -> PyResult<Self> {
+        Ok(Model {
+            inner: parse_model(text, origin).map_err(value_error)?,
+        })
+    }
+
+    /// Builds a model from a dict shaped like a model file: an optional "mode" and a
+    /// "component" list of dicts, each with a "type" and its parameters.
+    #[staticmethod]
+    fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let table = toml_table(d, "")?;
+        Ok(Model {
+            inner: model_from_table(&table, "<dict>").map_err(value_error)?,
+        })
+    }
+
+    /// "reflection" (a BRDF) or "transmission" (a BTDF).
+    #[getter]
+    fn mode(&self) -> &'static str {
+        self.inner.mode().name()
+    }
+
+    /// The component type names, in file order.
+    #[getter]
+    fn components(&self) -> Vec<&'static str> {
+        self.inner
+            .components()
+            .iter()
+            .map(|w| w.component.type_name())
+            .collect()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model(mode={:?}, components={:?})",
+            self.mode(),
+            self.components()
+        )
+    }
+
+    /// The Mueller-matrix BRDF (or BTDF) in sr⁻¹, s/p basis, shape (..., 4, 4) with
+    /// M[..., r, c] the element m_rc; with stderr=True, a pair (M, standard errors).
+    #[pyo3(signature = (theta_i, theta_s, phi_s, *, stderr = false))]
+    fn mueller<'py>(
+        &self,
+        py: Python<'py>,
+        theta_i: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        theta_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        phi_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        stderr: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
+        let widths: &[usize] = if stderr { &[16, 16] } else { &[16] };
+        let mut out = g.evaluate(py, &self.inner, widths, stderr, |e, j, o| {
+            put_mueller(&e.value, &mut o[0][16 * j..16 * j + 16]);
+            if let Some(se) = o.get_mut(1) {
+                put_mueller(&e.stderr, &mut se[16 * j..16 * j + 16]);
+            }
+        })?;
+        let value = g.array(py, out.remove(0), &[4, 4])?;
+        if stderr {
+            let se = g.array(py, out.remove(0), &[4, 4])?;
+            Ok(PyTuple::new(py, [value, se])?.into_any())
+        } else {
+            Ok(value)
+        }
+    }
+
+    /// The scattered Stokes vector (I, Q, U, V) in sr⁻¹ for unit incident light of the
+    /// given polarization, shape (..., 4); with stderr=True, a pair (S, standard errors).
+    #[pyo3(signature = (theta_i, theta_s, phi_s, polarization = None, *, stderr = false))]
+    fn stokes<'py>(
+        &self,
+        py: Python<'py>,
+        theta_i: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        theta_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        phi_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        polarization: Option<&Bound<'py, PyAny>>,
+        stderr: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let s_in = self::polarization(polarization)?;
+        let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
+        let widths: &[usize] = if stderr { &[4, 4] } else { &[4] };
+        let mut out = g.evaluate(py, &self.inner, widths, stderr, |e, j, o| {
+            let (s, se) = e.stokes(&s_in);
+            o[0][4 * j..4 * j + 4].copy_from_slice(s.as_slice());
+            if let Some(o) = o.get_mut(1) {
+                o[4 * j..4 * j + 4].copy_from_slice(se.as_slice());
+            }
+        })?;
+        let value = g.array(py, out.remove(0), &[4])?;
+        if stderr {
+            let se = g.array(py, out.remove(0), &[4])?;
+            Ok(PyTuple::new(py, [value, se])?.into_any())
+        } else {
+            Ok(value)
+        }
+    }
+
+    /// The goniometer's parameters of the scattered light for unit incident light of the
+    /// given polarization: a dict of arrays of the broadcast shape, "brdf" (sr⁻¹), "eta"
+    /// (principal angle of polarization, degrees from s towards p), "dop" and "docp"; with
+    /// stderr=True also "brdf_se", "eta_se", "dop_se" and "docp_se".
+    #[pyo3(signature = (theta_i, theta_s, phi_s, polarization = None, *, stderr = false))]
+    fn parameters<'py>(
+        &self,
+        py: Python<'py>,
+        theta_i: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        theta_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        phi_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        polarization: Option<&Bound<'py, PyAny>>,
+        stderr: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let s_in = self::polarization(polarization)?;
+        let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
+        let widths: &[usize] = if stderr { &[1; 8] } else { &[1; 4] };
+        let out = g.evaluate(py, &self.inner, widths, stderr, |e, j, o| {
+            let (s, se) = e.stokes(&s_in);
+            let p = PolarizationParameters::of(&s);
+            for (k, x) in [p.brdf, p.eta, p.dop, p.docp].into_iter().enumerate() {
+                o[k][j] = x;
+            }
+            if o.len() == 8 {
+                let pe = PolarizationParameters::stderr_of(&s, &se);
+                for (k, x) in [pe.brdf, pe.eta, pe.dop, pe.docp].into_iter().enumerate() {
+                    o[4 + k][j] = x;
+                }
+            }
+        })?;
+        let names = [
+            "brdf", "eta", "dop", "docp", "brdf_se", "eta_se", "dop_se", "docp_se",
+        ];
+        let dict = PyDict::new(py);
+        for (name, data) in names.into_iter().zip(out) {
+            dict.set_item(name, g.array(py, data, &[])?)?;
+        }
+        Ok(dict)
+    }
+}
+
+/// The polscat models on numpy arrays.
+#[pymodule]
+fn _polscat(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Model>()?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

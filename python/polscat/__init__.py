@@ -1,0 +1,22 @@
+"""polscat: the full 4×4 Mueller-matrix BRDF of glossy and matte paints, on numpy arrays.
+
+The same model files and the same numbers as the ``polscat`` command line::
+
+    import numpy as np
+    import polscat
+
+    m = polscat.Model.from_file("examples/white-paint.toml")
+    theta_s = np.arange(-80.0, 81.0, 1.0)
+    M = m.mueller(60.0, theta_s, 0.0)            # shape (161, 4, 4), sr^-1
+    p = m.parameters(60.0, theta_s, 0.0, polarization="45")
+    p["brdf"], p["eta"], p["dop"], p["docp"]
+
+Angles are in degrees and broadcast against each other as numpy's arguments do; a
+negative ``theta_s`` is the signed in-plane convention (``|theta_s|`` at ``phi_s + 180``).
+Invalid models, angles and polarizations raise ``ValueError`` with the command line's
+message.
+"""
+
+from ._polscat import Model, __version__
+
+__all__ = ["Model", "__version__"]

@@ -1,0 +1,86 @@
+"""Type stubs of the compiled module ``polscat._polscat``."""
+
+from collections.abc import Sequence
+from os import PathLike
+from typing import Literal, overload
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_Angles = npt.ArrayLike
+_Array = npt.NDArray[np.float64]
+_Polarization = str | Sequence[float]
+
+class Model:
+    """An incoherent sum of scattering components, as a model file describes it.
+
+    Angles are in degrees and broadcast against each other; a negative ``theta_s`` is
+    the signed in-plane convention (``|theta_s|`` at azimuth ``phi_s + 180``). Invalid
+    models, angles or polarizations raise ``ValueError`` with the command line's message.
+    """
+
+    @staticmethod
+    def from_file(path: str | PathLike[str]) -> Model:
+        """Reads and validates a model file (TOML)."""
+    @staticmethod
+    def from_toml(text: str, origin: str = "<string>") -> Model:
+        """Parses and validates model-file text; ``origin`` names it in error messages."""
+    @staticmethod
+    def from_dict(d: dict[str, object]) -> Model:
+        """Builds a model from a dict shaped like a model file: an optional ``"mode"``
+        and a ``"component"`` list of dicts, each with a ``"type"`` and its parameters."""
+    @property
+    def mode(self) -> Literal["reflection", "transmission"]:
+        """``"reflection"`` (a BRDF) or ``"transmission"`` (a BTDF)."""
+    @property
+    def components(self) -> list[str]:
+        """The component type names, in file order."""
+    @overload
+    def mueller(
+        self, theta_i: _Angles, theta_s: _Angles, phi_s: _Angles, *, stderr: Literal[False] = False
+    ) -> _Array:
+        """The Mueller-matrix BRDF (or BTDF) in sr^-1, s/p basis, shape ``(..., 4, 4)``
+        with ``M[..., r, c]`` the element ``m_rc``."""
+    @overload
+    def mueller(
+        self, theta_i: _Angles, theta_s: _Angles, phi_s: _Angles, *, stderr: Literal[True]
+    ) -> tuple[_Array, _Array]:
+        """The Mueller-matrix BRDF and the standard error of each element."""
+    @overload
+    def stokes(
+        self,
+        theta_i: _Angles,
+        theta_s: _Angles,
+        phi_s: _Angles,
+        polarization: _Polarization = "45",
+        *,
+        stderr: Literal[False] = False,
+    ) -> _Array:
+        """The scattered Stokes vector ``(I, Q, U, V)`` in sr^-1 for unit incident light of
+        the given polarization (``s``, ``p``, ``45``, ``-45``, ``R``, ``L``,
+        ``unpolarized``, ``"I,Q,U,V"`` or four numbers), shape ``(..., 4)``."""
+    @overload
+    def stokes(
+        self,
+        theta_i: _Angles,
+        theta_s: _Angles,
+        phi_s: _Angles,
+        polarization: _Polarization = "45",
+        *,
+        stderr: Literal[True],
+    ) -> tuple[_Array, _Array]:
+        """The scattered Stokes vector and its standard errors."""
+    def parameters(
+        self,
+        theta_i: _Angles,
+        theta_s: _Angles,
+        phi_s: _Angles,
+        polarization: _Polarization = "45",
+        *,
+        stderr: bool = False,
+    ) -> dict[str, _Array]:
+        """``brdf`` (sr^-1), ``eta`` (degrees from s towards p), ``dop`` and ``docp`` of the
+        scattered light, arrays of the broadcast shape; with ``stderr=True`` also
+        ``brdf_se``, ``eta_se``, ``dop_se`` and ``docp_se``."""
