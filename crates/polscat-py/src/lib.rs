@@ -6,7 +6,7 @@
 //! held; the evaluation itself runs with the GIL released, in parallel over all cores,
 //! and writes straight into the arrays that are returned.
 
-use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods};
 use polscat::config::{model_from_table, parse_model};
 use polscat::{
     load_model, Estimate, Geometry, GeometryError, Polarization, PolarizationParameters, Stokes,
@@ -116,36 +116,49 @@ impl Geometries {
         unreachable!("first_error is called only when a geometry was invalid")
     }
 
-    /// Output arrays of `widths[k]` numbers per geometry, filled by `write(estimate, j,
-    /// outputs)` (which fills slot `j` of each output), evaluated without the GIL and in
-    /// parallel for large arrays. The standard errors of the estimates are computed only
-    /// if `with_stderr`; otherwise they are zero.
+    /// New arrays of shape `self.shape + tails[k]`, filled by `write(estimate, j, outputs)`
+    /// (which fills slot `j`, of `product(tails[k])` numbers, of each flat output),
+    /// evaluated without the GIL and in parallel for large arrays. The standard errors of
+    /// the estimates are computed only if `with_stderr`; otherwise they are zero.
     ///
     /// # Errors
     /// ValueError naming the first invalid geometry.
-    fn evaluate<F>(
+    fn evaluate<'py, F>(
         &self,
-        py: Python<'_>,
+        py: Python<'py>,
         model: &polscat::Model,
-        widths: &[usize],
+        tails: &[&[usize]],
         with_stderr: bool,
         write: F,
-    ) -> PyResult<Vec<Vec<f64>>>
+    ) -> PyResult<Vec<Bound<'py, PyArrayDyn<f64>>>>
     where
         F: Fn(&Estimate, usize, &mut [&mut [f64]]) + Sync,
     {
-        let invalid = AtomicBool::new(false);
-        let outputs = py.detach(|| {
-            let n = self.theta_i.len();
-            let mut outputs: Vec<Vec<f64>> = widths.iter().map(|w| vec![0.0; n * w]).collect();
-            let mut blocks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(BLOCK))
-                .map(|_| Vec::with_capacity(widths.len()))
-                .collect();
-            for (out, &w) in outputs.iter_mut().zip(widths) {
-                for (block, chunk) in blocks.iter_mut().zip(out.chunks_mut(BLOCK * w)) {
-                    block.push(chunk);
-                }
+        let n = self.theta_i.len();
+        // numpy's allocator (with its huge-page advice) rather than Rust's: for large
+        // outputs the first touch of fresh pages is a good part of the cost.
+        let arrays: Vec<Bound<'py, PyArrayDyn<f64>>> = tails
+            .iter()
+            .map(|tail| {
+                let mut shape = self.shape.clone();
+                shape.extend_from_slice(tail);
+                PyArrayDyn::zeros(py, shape, false)
+            })
+            .collect();
+        let widths: Vec<usize> = tails.iter().map(|t| t.iter().product()).collect();
+        let mut blocks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(BLOCK))
+            .map(|_| Vec::with_capacity(widths.len()))
+            .collect();
+        for (array, &w) in arrays.iter().zip(&widths) {
+            // SAFETY: the array was just created, is C-contiguous, and no other reference
+            // to it exists until it is returned, after the last use of this slice.
+            let out = unsafe { array.as_slice_mut() }.expect("a new array is contiguous");
+            for (block, chunk) in blocks.iter_mut().zip(out.chunks_mut(BLOCK * w)) {
+                block.push(chunk);
             }
+        }
+        let invalid = AtomicBool::new(false);
+        py.detach(|| {
             let run = |(b, mut slices): (usize, Vec<&mut [f64]>)| {
                 let start = b * BLOCK;
                 for (j, k) in (start..(start + BLOCK).min(n)).enumerate() {
@@ -166,24 +179,25 @@ impl Geometries {
             } else {
                 blocks.into_par_iter().enumerate().for_each(run);
             }
-            outputs
         });
         if invalid.load(Ordering::Relaxed) {
             return Err(self.first_error());
         }
-        Ok(outputs)
+        Ok(arrays)
     }
+}
 
-    /// A flat output as an array of shape `self.shape + tail`.
-    fn array<'py>(
-        &self,
-        py: Python<'py>,
-        data: Vec<f64>,
-        tail: &[usize],
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let mut shape = self.shape.clone();
-        shape.extend_from_slice(tail);
-        Ok(PyArray1::from_vec(py, data).reshape(shape)?.into_any())
+/// The value array alone, or the pair (value, standard errors).
+fn pair_or_single<'py>(
+    py: Python<'py>,
+    mut arrays: Vec<Bound<'py, PyArrayDyn<f64>>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    if arrays.len() == 2 {
+        let se = arrays.pop().expect("two arrays");
+        let value = arrays.pop().expect("two arrays");
+        Ok(PyTuple::new(py, [value, se])?.into_any())
+    } else {
+        Ok(arrays.pop().expect("one array").into_any())
     }
 }
 
@@ -352,20 +366,18 @@ impl Model {
         stderr: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
-        let widths: &[usize] = if stderr { &[16, 16] } else { &[16] };
-        let mut out = g.evaluate(py, &self.inner, widths, stderr, |e, j, o| {
+        let tails: &[&[usize]] = if stderr {
+            &[&[4, 4], &[4, 4]]
+        } else {
+            &[&[4, 4]]
+        };
+        let out = g.evaluate(py, &self.inner, tails, stderr, |e, j, o| {
             put_mueller(&e.value, &mut o[0][16 * j..16 * j + 16]);
             if let Some(se) = o.get_mut(1) {
                 put_mueller(&e.stderr, &mut se[16 * j..16 * j + 16]);
             }
         })?;
-        let value = g.array(py, out.remove(0), &[4, 4])?;
-        if stderr {
-            let se = g.array(py, out.remove(0), &[4, 4])?;
-            Ok(PyTuple::new(py, [value, se])?.into_any())
-        } else {
-            Ok(value)
-        }
+        pair_or_single(py, out)
     }
 
     /// The scattered Stokes vector (I, Q, U, V) in sr⁻¹ for unit incident light of the
@@ -382,21 +394,15 @@ impl Model {
     ) -> PyResult<Bound<'py, PyAny>> {
         let s_in = self::polarization(polarization)?;
         let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
-        let widths: &[usize] = if stderr { &[4, 4] } else { &[4] };
-        let mut out = g.evaluate(py, &self.inner, widths, stderr, |e, j, o| {
+        let tails: &[&[usize]] = if stderr { &[&[4], &[4]] } else { &[&[4]] };
+        let out = g.evaluate(py, &self.inner, tails, stderr, |e, j, o| {
             let (s, se) = e.stokes(&s_in);
             o[0][4 * j..4 * j + 4].copy_from_slice(s.as_slice());
             if let Some(o) = o.get_mut(1) {
                 o[4 * j..4 * j + 4].copy_from_slice(se.as_slice());
             }
         })?;
-        let value = g.array(py, out.remove(0), &[4])?;
-        if stderr {
-            let se = g.array(py, out.remove(0), &[4])?;
-            Ok(PyTuple::new(py, [value, se])?.into_any())
-        } else {
-            Ok(value)
-        }
+        pair_or_single(py, out)
     }
 
     /// The goniometer's parameters of the scattered light for unit incident light of the
@@ -415,8 +421,9 @@ impl Model {
     ) -> PyResult<Bound<'py, PyDict>> {
         let s_in = self::polarization(polarization)?;
         let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
-        let widths: &[usize] = if stderr { &[1; 8] } else { &[1; 4] };
-        let out = g.evaluate(py, &self.inner, widths, stderr, |e, j, o| {
+        const SCALAR: &[usize] = &[];
+        let tails: &[&[usize]] = if stderr { &[SCALAR; 8] } else { &[SCALAR; 4] };
+        let out = g.evaluate(py, &self.inner, tails, stderr, |e, j, o| {
             let (s, se) = e.stokes(&s_in);
             let p = PolarizationParameters::of(&s);
             for (k, x) in [p.brdf, p.eta, p.dop, p.docp].into_iter().enumerate() {
@@ -434,7 +441,7 @@ impl Model {
         ];
         let dict = PyDict::new(py);
         for (name, data) in names.into_iter().zip(out) {
-            dict.set_item(name, g.array(py, data, &[])?)?;
+            dict.set_item(name, data)?;
         }
         Ok(dict)
     }

@@ -16,7 +16,14 @@ fn reference_dir() -> PathBuf {
 fn read_table(path: &Path) -> Vec<[f64; 16]> {
     let mut rdr = csv::Reader::from_path(path).unwrap();
     let headers = rdr.headers().unwrap().clone();
-    let cols: Vec<usize> = (0..16).map(|k| headers.iter().position(|h| h == format!("m{}{}", k / 4, k % 4)).unwrap()).collect();
+    let cols: Vec<usize> = (0..16)
+        .map(|k| {
+            headers
+                .iter()
+                .position(|h| h == format!("m{}{}", k / 4, k % 4))
+                .unwrap()
+        })
+        .collect();
     rdr.records()
         .map(|r| {
             let r = r.unwrap();
@@ -42,7 +49,10 @@ fn worst_error(name: &str) -> f64 {
     for (row, want) in rows.iter().zip(&expected) {
         let got = model.mueller(&row.geometry);
         let scale = want[0].abs().max(1e-10 * top);
-        let err = (0..16).map(|k| (got[(k / 4, k % 4)] - want[k]).abs()).fold(0.0, f64::max) / scale;
+        let err = (0..16)
+            .map(|k| (got[(k / 4, k % 4)] - want[k]).abs())
+            .fold(0.0, f64::max)
+            / scale;
         assert!(err.is_finite(), "{name}: non-finite at {row:?}");
         worst = worst.max(err);
     }
@@ -66,28 +76,44 @@ fn every_reference_table_is_reproduced_to_1e_8() {
 
 #[test]
 fn facet_reflection_matches_scatmech() {
-    for name in ["facet_gaussian", "facet_metal", "facet_exponential_absorbing"] {
+    for name in [
+        "facet_gaussian",
+        "facet_metal",
+        "facet_exponential_absorbing",
+    ] {
         assert!(worst_error(name) < TOLERANCE, "{name}");
     }
 }
 
 #[test]
 fn facet_transmission_matches_scatmech() {
-    for name in ["facet_transmission_gaussian", "facet_transmission_exponential"] {
+    for name in [
+        "facet_transmission_gaussian",
+        "facet_transmission_exponential",
+    ] {
         assert!(worst_error(name) < TOLERANCE, "{name}");
     }
 }
 
 #[test]
 fn single_scattering_matches_scatmech() {
-    for name in ["single_scatter_g03", "single_scatter_backward", "single_scatter_unpolarized_hg"] {
+    for name in [
+        "single_scatter_g03",
+        "single_scatter_backward",
+        "single_scatter_unpolarized_hg",
+    ] {
         assert!(worst_error(name) < TOLERANCE, "{name}");
     }
 }
 
 #[test]
 fn diffuse_and_combined_models_match_the_exact_formulas() {
-    for name in ["diffuse_white", "diffuse_grey", "combination_red", "maxwell_beard"] {
+    for name in [
+        "diffuse_white",
+        "diffuse_grey",
+        "combination_red",
+        "maxwell_beard",
+    ] {
         assert!(worst_error(name) < TOLERANCE, "{name}");
     }
 }

@@ -26,10 +26,12 @@ pub struct Fresnel {
 /// principal square root for `cos ι_t`; for a relative index below 1 past the critical
 /// angle that root is purely imaginary with positive imaginary part (an evanescent wave),
 /// and `|r| = 1`.
-#[inline]
+// Always inlined: callers that need only the reflection (or only the transmission)
+// coefficients then skip the divisions of the others.
+#[inline(always)]
 pub fn fresnel_coefficients(cos_iota: f64, n: Complex) -> Fresnel {
     let sin2 = (1.0 - cos_iota * cos_iota).max(0.0);
-    let cos_iota_t = (Complex::new(1.0, 0.0) - sin2 / (n * n)).sqrt();
+    let cos_iota_t = principal_sqrt(Complex::new(1.0, 0.0) - sin2 / (n * n));
     let ci = Complex::new(cos_iota, 0.0);
     let n_ct = n * cos_iota_t;
     let n_ci = n * ci;
@@ -41,6 +43,32 @@ pub fn fresnel_coefficients(cos_iota: f64, n: Complex) -> Fresnel {
         t_s: 2.0 * ci / ds,
         t_p: 2.0 * ci / dp,
         cos_iota_t,
+    }
+}
+
+/// The principal square root `√z` (`Re √z ≥ 0`; on the negative real axis `+i√|z|` for
+/// `Im z = +0` and `−i√|z|` for `Im z = −0`), by the algebraic formula
+/// `√z = (√((|z| + a)/2), b / (2√((|z| + a)/2)))` for `z = a + ib, a ≥ 0` and its mirror for
+/// `a < 0`, each free of cancellation. Equal to `Complex::sqrt` to a few ulp, and several
+/// times faster: it needs no `atan2`, `sin` or `cos`, and sits on the hot path of every
+/// facet evaluation.
+#[inline]
+pub fn principal_sqrt(z: Complex) -> Complex {
+    let (a, b) = (z.re, z.im);
+    if b == 0.0 {
+        return if a >= 0.0 {
+            Complex::new(a.sqrt(), b)
+        } else {
+            Complex::new(0.0, (-a).sqrt().copysign(b))
+        };
+    }
+    let r = a.hypot(b);
+    if a >= 0.0 {
+        let t = (0.5 * (r + a)).sqrt();
+        Complex::new(t, 0.5 * b / t)
+    } else {
+        let t = (0.5 * (r - a)).sqrt();
+        Complex::new(0.5 * b.abs() / t, t.copysign(b))
     }
 }
 
@@ -135,6 +163,33 @@ mod tests {
 
     fn real(n: f64) -> Complex {
         Complex::new(n, 0.0)
+    }
+
+    #[test]
+    fn principal_sqrt_is_the_principal_branch_of_the_square_root() {
+        let parts = [-3.7, -1.0, -1e-9, -0.0, 0.0, 1e-300, 1e-9, 0.25, 1.0, 2.5e3];
+        for &a in &parts {
+            for &b in &parts {
+                let z = Complex::new(a, b);
+                let (got, want) = (principal_sqrt(z), z.sqrt());
+                assert!(got.re >= 0.0, "{z}: {got}");
+                assert!(
+                    (got - want).norm() <= 4.0 * f64::EPSILON * want.norm(),
+                    "{z}: {got} vs {want}"
+                );
+                assert!(
+                    (got * got - z).norm() <= 8.0 * f64::EPSILON * z.norm(),
+                    "{z}"
+                );
+                if b != 0.0 || a < 0.0 {
+                    assert_eq!(
+                        got.im.is_sign_negative(),
+                        b.is_sign_negative(),
+                        "{z}: {got}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
