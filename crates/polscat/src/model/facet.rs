@@ -138,8 +138,7 @@ impl Facet {
         let (b_i, b_s) = (SpBasis::of(&k_i), SpBasis::of(&k_s));
         let j = facet_jones(&k_i, &b_i, &k_s, &b_s, &facet.normal, fr.r_s, fr.r_p);
         let c2 = facet.cos_theta_n * facet.cos_theta_n;
-        // cos θi = −k_i.z, already computed.
-        let scale = self.slopes.density(facet.slope()) / (4.0 * c2 * c2 * (-k_i.z) * k_s.z);
+        let scale = self.slopes.density(facet.slope()) / (4.0 * c2 * c2 * g.theta_i.cos() * k_s.z);
         mueller_of_jones(&j) * scale
     }
 
@@ -171,7 +170,7 @@ impl Facet {
         let slope = (1.0 - cn * cn).max(0.0).sqrt() / cn;
         let d = n * cos_it - cos_ii;
         let scale = self.slopes.density(slope) * n * n * n * cos_it * cos_it
-            / (cn * cn * cn * cn * (-k_i.z) * (-k_t.z) * d * d);
+            / (cn * cn * cn * cn * g.theta_i.cos() * (-k_t.z) * d * d);
         mueller_of_jones(&j) * scale
     }
 }

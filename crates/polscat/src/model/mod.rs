@@ -199,14 +199,9 @@ impl Model {
         }
     }
 
-    /// The Mueller-matrix BRDF (or BTDF) at one geometry: [`Model::estimate`]'s value,
-    /// without the work of combining standard errors.
+    /// The Mueller-matrix BRDF (or BTDF) at one geometry.
     pub fn mueller(&self, g: &Geometry) -> Mueller {
-        let mut value = Mueller::zeros();
-        for w in &self.components {
-            value += w.component.estimate(g, self.mode).value * w.weight;
-        }
-        value
+        self.estimate(g).value
     }
 
     /// Estimates at many geometries, in parallel over all cores, in input order.
