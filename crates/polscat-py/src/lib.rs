@@ -6,6 +6,7 @@
 //! held; the evaluation itself runs with the GIL released, in parallel over all cores,
 //! and writes straight into the arrays that are returned.
 
+use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
 use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods};
 use polscat::config::{model_from_table, parse_model};
 use polscat::{
@@ -60,13 +61,46 @@ struct Geometries {
     phi_s: Vec<f64>,
 }
 
+/// An angle argument: a Python number (taken directly, the fast path of one-geometry
+/// calls) or anything numpy converts to an array of float64.
+enum Angles<'py> {
+    Scalar(ArrayD<f64>),
+    Array(PyArrayLikeDyn<'py, f64, AllowTypeChange>),
+}
+
+impl<'py> Angles<'py> {
+    fn extract(ob: &Bound<'py, PyAny>) -> PyResult<Self> {
+        if let Ok(x) = ob.cast_exact::<PyFloat>() {
+            return Ok(Angles::Scalar(ArrayD::from_elem(IxDyn(&[]), x.value())));
+        }
+        if ob.is_exact_instance_of::<PyInt>() {
+            if let Ok(x) = ob.extract::<f64>() {
+                return Ok(Angles::Scalar(ArrayD::from_elem(IxDyn(&[]), x)));
+            }
+        }
+        Ok(Angles::Array(ob.extract()?))
+    }
+
+    fn view(&self) -> ArrayViewD<'_, f64> {
+        match self {
+            Angles::Scalar(x) => x.view(),
+            Angles::Array(a) => a.as_array(),
+        }
+    }
+}
+
 impl Geometries {
     fn new(
-        theta_i: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
-        theta_s: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
-        phi_s: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+        theta_i: &Bound<'_, PyAny>,
+        theta_s: &Bound<'_, PyAny>,
+        phi_s: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let (a, b, c) = (theta_i.as_array(), theta_s.as_array(), phi_s.as_array());
+        let (a, b, c) = (
+            Angles::extract(theta_i)?,
+            Angles::extract(theta_s)?,
+            Angles::extract(phi_s)?,
+        );
+        let (a, b, c) = (a.view(), b.view(), c.view());
         let shape = broadcast_shape(&[a.shape(), b.shape(), c.shape()]).ok_or_else(|| {
             value_error(format!(
                 "theta_i, theta_s and phi_s do not broadcast together: shapes {:?}, {:?}, {:?}",
@@ -76,7 +110,7 @@ impl Geometries {
             ))
         })?;
         let n: usize = shape.iter().product();
-        let flat = |v: &numpy::ndarray::ArrayViewD<'_, f64>| -> Vec<f64> {
+        let flat = |v: &ArrayViewD<'_, f64>| -> Vec<f64> {
             match v.as_slice() {
                 // Contiguous and already of the full shape: one copy.
                 Some(x) if x.len() == n => x.to_vec(),
@@ -360,12 +394,12 @@ impl Model {
     fn mueller<'py>(
         &self,
         py: Python<'py>,
-        theta_i: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        theta_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        phi_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        theta_i: &Bound<'py, PyAny>,
+        theta_s: &Bound<'py, PyAny>,
+        phi_s: &Bound<'py, PyAny>,
         stderr: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
+        let g = Geometries::new(theta_i, theta_s, phi_s)?;
         let tails: &[&[usize]] = if stderr {
             &[&[4, 4], &[4, 4]]
         } else {
@@ -386,14 +420,14 @@ impl Model {
     fn stokes<'py>(
         &self,
         py: Python<'py>,
-        theta_i: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        theta_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        phi_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        theta_i: &Bound<'py, PyAny>,
+        theta_s: &Bound<'py, PyAny>,
+        phi_s: &Bound<'py, PyAny>,
         polarization: Option<&Bound<'py, PyAny>>,
         stderr: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let s_in = self::polarization(polarization)?;
-        let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
+        let g = Geometries::new(theta_i, theta_s, phi_s)?;
         let tails: &[&[usize]] = if stderr { &[&[4], &[4]] } else { &[&[4]] };
         let out = g.evaluate(py, &self.inner, tails, stderr, |e, j, o| {
             let (s, se) = e.stokes(&s_in);
@@ -413,14 +447,14 @@ impl Model {
     fn parameters<'py>(
         &self,
         py: Python<'py>,
-        theta_i: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        theta_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        phi_s: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        theta_i: &Bound<'py, PyAny>,
+        theta_s: &Bound<'py, PyAny>,
+        phi_s: &Bound<'py, PyAny>,
         polarization: Option<&Bound<'py, PyAny>>,
         stderr: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let s_in = self::polarization(polarization)?;
-        let g = Geometries::new(&theta_i, &theta_s, &phi_s)?;
+        let g = Geometries::new(theta_i, theta_s, phi_s)?;
         const SCALAR: &[usize] = &[];
         let tails: &[&[usize]] = if stderr { &[SCALAR; 8] } else { &[SCALAR; 4] };
         let out = g.evaluate(py, &self.inner, tails, stderr, |e, j, o| {
