@@ -39,10 +39,17 @@ class Model:
         """The component type names, in file order."""
     @overload
     def mueller(
-        self, theta_i: _Angles, theta_s: _Angles, phi_s: _Angles, *, stderr: Literal[False] = False
+        self,
+        theta_i: _Angles,
+        theta_s: _Angles,
+        phi_s: _Angles,
+        *,
+        stderr: Literal[False] = False,
+        out: _Array | None = None,
     ) -> _Array:
         """The Mueller-matrix BRDF (or BTDF) in sr^-1, s/p basis, shape ``(..., 4, 4)``
-        with ``M[..., r, c]`` the element ``m_rc``."""
+        with ``M[..., r, c]`` the element ``m_rc``; written into ``out`` (a C-contiguous
+        float64 array of that shape) if given."""
     @overload
     def mueller(
         self, theta_i: _Angles, theta_s: _Angles, phi_s: _Angles, *, stderr: Literal[True]
@@ -57,10 +64,12 @@ class Model:
         polarization: _Polarization = "45",
         *,
         stderr: Literal[False] = False,
+        out: _Array | None = None,
     ) -> _Array:
         """The scattered Stokes vector ``(I, Q, U, V)`` in sr^-1 for unit incident light of
         the given polarization (``s``, ``p``, ``45``, ``-45``, ``R``, ``L``,
-        ``unpolarized``, ``"I,Q,U,V"`` or four numbers), shape ``(..., 4)``."""
+        ``unpolarized``, ``"I,Q,U,V"`` or four numbers), shape ``(..., 4)``; written into
+        ``out`` if given."""
     @overload
     def stokes(
         self,

@@ -180,3 +180,15 @@ def test_threads_share_one_model(red):
         results = list(pool.map(lambda _: red.mueller(60.0, ts, 0.0), range(4)))
     for r in results:
         np.testing.assert_array_equal(r, want)
+
+
+def test_results_can_be_written_into_an_existing_array(red):
+    ti = np.array([20.0, 60.0])[:, None]
+    ts = np.linspace(-80, 80, 7)
+    out = np.full((2, 7, 4, 4), np.nan)
+    got = red.mueller(ti, ts, 0.0, out=out)
+    assert got is out
+    np.testing.assert_array_equal(out, red.mueller(ti, ts, 0.0))
+    s_out = np.empty((2, 7, 4))
+    assert red.stokes(ti, ts, 0.0, "p", out=s_out) is s_out
+    np.testing.assert_array_equal(s_out, red.stokes(ti, ts, 0.0, "p"))

@@ -112,3 +112,19 @@ def test_reference_models_load_from_path_objects_and_strings():
     a = polscat.Model.from_file(path).mueller(30.0, 20.0, 0.0)
     b = polscat.Model.from_file(str(path)).mueller(30.0, 20.0, 0.0)
     np.testing.assert_array_equal(a, b)
+
+
+def test_an_out_array_must_fit_the_result(red):
+    ts = np.linspace(-80, 80, 7)
+    with pytest.raises(ValueError, match=r"out: shape \[7, 4\] is not the result's shape \[7, 4, 4\]"):
+        red.mueller(60.0, ts, 0.0, out=np.empty((7, 4)))
+    with pytest.raises(ValueError, match="dtype float64"):
+        red.mueller(60.0, ts, 0.0, out=np.empty((7, 4, 4), dtype=np.float32))
+    with pytest.raises(ValueError, match="C-contiguous"):
+        red.mueller(60.0, ts, 0.0, out=np.empty((7, 4, 8))[:, :, ::2])
+    frozen = np.empty((7, 4, 4))
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="out: "):
+        red.mueller(60.0, ts, 0.0, out=frozen)
+    with pytest.raises(ValueError, match="stderr=False"):
+        red.mueller(60.0, ts, 0.0, stderr=True, out=np.empty((7, 4, 4)))

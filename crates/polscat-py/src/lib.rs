@@ -7,7 +7,7 @@
 //! and writes straight into the arrays that are returned.
 
 use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
-use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
 use polscat::config::{model_from_table, parse_model};
 use polscat::{
     load_model, Estimate, Geometry, GeometryError, Polarization, PolarizationParameters, Stokes,
@@ -150,44 +150,73 @@ impl Geometries {
         unreachable!("first_error is called only when a geometry was invalid")
     }
 
-    /// New arrays of shape `self.shape + tails[k]`, filled by `write(estimate, j, outputs)`
-    /// (which fills slot `j`, of `product(tails[k])` numbers, of each flat output),
-    /// evaluated without the GIL and in parallel for large arrays. The standard errors of
-    /// the estimates are computed only if `with_stderr`; otherwise they are zero.
+    /// Arrays of shape `self.shape + tails[k]` (new ones, or the caller's `out` for a
+    /// single output), filled by `write(estimate, j, outputs)` (which fills slot `j`, of
+    /// `product(tails[k])` numbers, of each flat output), evaluated without the GIL and in
+    /// parallel for large arrays. The standard errors of the estimates are computed only
+    /// if `with_stderr`; otherwise they are zero.
     ///
     /// # Errors
-    /// ValueError naming the first invalid geometry.
+    /// ValueError naming the first invalid geometry, or what is wrong with `out`.
     fn evaluate<'py, F>(
         &self,
         py: Python<'py>,
         model: &polscat::Model,
         tails: &[&[usize]],
         with_stderr: bool,
+        out: Option<&Bound<'py, PyAny>>,
         write: F,
     ) -> PyResult<Vec<Bound<'py, PyArrayDyn<f64>>>>
     where
         F: Fn(&Estimate, usize, &mut [&mut [f64]]) + Sync,
     {
         let n = self.theta_i.len();
-        // numpy's allocator (with its huge-page advice) rather than Rust's: for large
-        // outputs the first touch of fresh pages is a good part of the cost.
-        let arrays: Vec<Bound<'py, PyArrayDyn<f64>>> = tails
-            .iter()
-            .map(|tail| {
-                let mut shape = self.shape.clone();
-                shape.extend_from_slice(tail);
-                PyArrayDyn::zeros(py, shape, false)
-            })
-            .collect();
+        let shape_of = |tail: &[usize]| {
+            let mut shape = self.shape.clone();
+            shape.extend_from_slice(tail);
+            shape
+        };
+        let arrays: Vec<Bound<'py, PyArrayDyn<f64>>> = match out {
+            Some(out) => {
+                if tails.len() != 1 {
+                    return Err(value_error("out: only for a single result (stderr=False)"));
+                }
+                let array = out
+                    .cast::<PyArrayDyn<f64>>()
+                    .map_err(|_| value_error("out: expected a numpy array of dtype float64"))?;
+                let want = shape_of(tails[0]);
+                if array.shape() != want.as_slice() {
+                    return Err(value_error(format!(
+                        "out: shape {:?} is not the result's shape {want:?}",
+                        array.shape()
+                    )));
+                }
+                vec![array.clone()]
+            }
+            // numpy's allocator (with its huge-page advice) rather than Rust's: for large
+            // outputs the first touch of fresh pages is a good part of the cost.
+            None => tails
+                .iter()
+                .map(|tail| PyArrayDyn::zeros(py, shape_of(tail), false))
+                .collect(),
+        };
+        let mut guards = Vec::with_capacity(arrays.len());
+        for array in &arrays {
+            guards.push(
+                array
+                    .try_readwrite()
+                    .map_err(|e| value_error(format!("out: {e}")))?,
+            );
+        }
         let widths: Vec<usize> = tails.iter().map(|t| t.iter().product()).collect();
         let mut blocks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(BLOCK))
             .map(|_| Vec::with_capacity(widths.len()))
             .collect();
-        for (array, &w) in arrays.iter().zip(&widths) {
-            // SAFETY: the array was just created, is C-contiguous, and no other reference
-            // to it exists until it is returned, after the last use of this slice.
-            let out = unsafe { array.as_slice_mut() }.expect("a new array is contiguous");
-            for (block, chunk) in blocks.iter_mut().zip(out.chunks_mut(BLOCK * w)) {
+        for (guard, &w) in guards.iter_mut().zip(&widths) {
+            let flat = guard
+                .as_slice_mut()
+                .map_err(|_| value_error("out: must be a C-contiguous array"))?;
+            for (block, chunk) in blocks.iter_mut().zip(flat.chunks_mut(BLOCK * w)) {
                 block.push(chunk);
             }
         }
@@ -214,6 +243,7 @@ impl Geometries {
                 blocks.into_par_iter().enumerate().for_each(run);
             }
         });
+        drop(guards);
         if invalid.load(Ordering::Relaxed) {
             return Err(self.first_error());
         }
@@ -390,7 +420,9 @@ impl Model {
 
     /// The Mueller-matrix BRDF (or BTDF) in sr⁻¹, s/p basis, shape (..., 4, 4) with
     /// M[..., r, c] the element m_rc; with stderr=True, a pair (M, standard errors).
-    #[pyo3(signature = (theta_i, theta_s, phi_s, *, stderr = false))]
+    /// `out`, a C-contiguous float64 array of that shape, receives the result instead of
+    /// a new array (and is returned).
+    #[pyo3(signature = (theta_i, theta_s, phi_s, *, stderr = false, out = None))]
     fn mueller<'py>(
         &self,
         py: Python<'py>,
@@ -398,6 +430,7 @@ impl Model {
         theta_s: &Bound<'py, PyAny>,
         phi_s: &Bound<'py, PyAny>,
         stderr: bool,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let g = Geometries::new(theta_i, theta_s, phi_s)?;
         let tails: &[&[usize]] = if stderr {
@@ -405,18 +438,22 @@ impl Model {
         } else {
             &[&[4, 4]]
         };
-        let out = g.evaluate(py, &self.inner, tails, stderr, |e, j, o| {
+        let arrays = g.evaluate(py, &self.inner, tails, stderr, out, |e, j, o| {
             put_mueller(&e.value, &mut o[0][16 * j..16 * j + 16]);
             if let Some(se) = o.get_mut(1) {
                 put_mueller(&e.stderr, &mut se[16 * j..16 * j + 16]);
             }
         })?;
-        pair_or_single(py, out)
+        pair_or_single(py, arrays)
     }
 
     /// The scattered Stokes vector (I, Q, U, V) in sr⁻¹ for unit incident light of the
     /// given polarization, shape (..., 4); with stderr=True, a pair (S, standard errors).
-    #[pyo3(signature = (theta_i, theta_s, phi_s, polarization = None, *, stderr = false))]
+    /// `out`, a C-contiguous float64 array of that shape, receives the result instead of
+    /// a new array (and is returned).
+    #[pyo3(signature = (theta_i, theta_s, phi_s, polarization = None, *, stderr = false, out = None))]
+    // The Python signature: three angle arrays and keyword options.
+    #[allow(clippy::too_many_arguments)]
     fn stokes<'py>(
         &self,
         py: Python<'py>,
@@ -425,18 +462,19 @@ impl Model {
         phi_s: &Bound<'py, PyAny>,
         polarization: Option<&Bound<'py, PyAny>>,
         stderr: bool,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let s_in = self::polarization(polarization)?;
         let g = Geometries::new(theta_i, theta_s, phi_s)?;
         let tails: &[&[usize]] = if stderr { &[&[4], &[4]] } else { &[&[4]] };
-        let out = g.evaluate(py, &self.inner, tails, stderr, |e, j, o| {
+        let arrays = g.evaluate(py, &self.inner, tails, stderr, out, |e, j, o| {
             let (s, se) = e.stokes(&s_in);
             o[0][4 * j..4 * j + 4].copy_from_slice(s.as_slice());
             if let Some(o) = o.get_mut(1) {
                 o[4 * j..4 * j + 4].copy_from_slice(se.as_slice());
             }
         })?;
-        pair_or_single(py, out)
+        pair_or_single(py, arrays)
     }
 
     /// The goniometer's parameters of the scattered light for unit incident light of the
@@ -457,7 +495,7 @@ impl Model {
         let g = Geometries::new(theta_i, theta_s, phi_s)?;
         const SCALAR: &[usize] = &[];
         let tails: &[&[usize]] = if stderr { &[SCALAR; 8] } else { &[SCALAR; 4] };
-        let out = g.evaluate(py, &self.inner, tails, stderr, |e, j, o| {
+        let out = g.evaluate(py, &self.inner, tails, stderr, None, |e, j, o| {
             let (s, se) = e.stokes(&s_in);
             let p = PolarizationParameters::of(&s);
             for (k, x) in [p.brdf, p.eta, p.dop, p.docp].into_iter().enumerate() {
