@@ -1,0 +1,51 @@
+"""Standard errors of Monte Carlo components (`rough-subsurface`, THEORY.md Sec. 9) come
+through `stderr=True`; a build whose library has no Monte Carlo component type skips."""
+
+import numpy as np
+import pytest
+
+import polscat
+
+ROUGH = """
+[[component]]
+type = "rough-subsurface"
+n = 1.5
+slopes = { distribution = "exponential", rms = 0.5 }
+g = 0.3
+albedo = 1.0
+reflectance = 0.05
+samples = 2000
+seed = 1
+"""
+
+
+@pytest.fixture(scope="module")
+def rough():
+    try:
+        return polscat.Model.from_toml(ROUGH, origin="rough.toml")
+    except ValueError as e:
+        if 'unknown component type "rough-subsurface"' in str(e):
+            pytest.skip("this build has no Monte Carlo component type")
+        raise
+
+
+def test_monte_carlo_estimates_carry_standard_errors(rough):
+    ts = np.linspace(-60.0, 60.0, 5)
+    m, se = rough.mueller(40.0, ts, 0.0, stderr=True)
+    assert se.shape == m.shape == (5, 4, 4)
+    assert np.all(se[:, 0, 0] > 0)
+    # 2000 samples resolve the BRDF to a few per cent, not to nothing.
+    assert np.all(se[:, 0, 0] < 0.2 * m[:, 0, 0])
+    # Fixed seeds: the value does not depend on whether errors were asked for.
+    np.testing.assert_array_equal(m, rough.mueller(40.0, ts, 0.0))
+
+
+def test_monte_carlo_errors_propagate_to_stokes_and_parameters(rough):
+    ts = np.linspace(-60.0, 60.0, 5)
+    m, se = rough.mueller(40.0, ts, 0.0, stderr=True)
+    s, s_se = rough.stokes(40.0, ts, 0.0, "p", stderr=True)
+    # p-polarized light (1, -1, 0, 0): se_I = sqrt(se00² + se01²).
+    np.testing.assert_allclose(s_se[:, 0], np.hypot(se[:, 0, 0], se[:, 0, 1]), rtol=1e-12)
+    p = rough.parameters(40.0, ts, 0.0, polarization="p", stderr=True)
+    np.testing.assert_array_equal(p["brdf_se"], s_se[:, 0])
+    assert np.all(p["dop_se"] > 0)
