@@ -1,8 +1,12 @@
 //! `polscat`: the command line over the polscat library (CONTRACT.md).
 
 mod eval;
+mod integrate;
 mod models;
 mod output;
+mod paper;
+mod plot;
+mod synth;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -19,6 +23,15 @@ struct Cli {
 enum Command {
     /// Evaluate a model's Mueller-matrix BRDF (or BTDF) on a scan or a list of geometries.
     Eval(eval::EvalArgs),
+    /// Directional–hemispherical reflectance (or transmittance) with an error estimate.
+    Integrate(integrate::IntegrateArgs),
+    /// Draw the paper's figure of an in-plane scan (brdf, dop, docp, eta) for model files,
+    /// with measured points, as SVG or PNG.
+    Plot(plot::PlotArgs),
+    /// Recompute the model curves of the source paper's figures (CSV and SVG).
+    Paper(paper::PaperArgs),
+    /// Make a synthetic measured data set (labelled as such) from a model, with noise.
+    Synth(synth::SynthArgs),
     /// List every component type with its parameters, units, defaults and ranges.
     Models(models::ModelsArgs),
 }
@@ -28,6 +41,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
         Command::Models(a) => models::run(a),
+        Command::Integrate(a) => integrate::run(a),
+        Command::Plot(a) => plot::run(a),
+        Command::Paper(a) => paper::run(a),
+        Command::Synth(a) => synth::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
