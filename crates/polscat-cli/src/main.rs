@@ -1,6 +1,8 @@
 //! `polscat`: the command line over the polscat library (CONTRACT.md).
 
 mod eval;
+mod fit;
+mod fit_plot;
 mod integrate;
 mod models;
 mod output;
@@ -23,6 +25,8 @@ struct Cli {
 enum Command {
     /// Evaluate a model's Mueller-matrix BRDF (or BTDF) on a scan or a list of geometries.
     Eval(eval::EvalArgs),
+    /// Fit a model's parameters to a measured scan, with standard errors.
+    Fit(fit::FitArgs),
     /// Directional–hemispherical reflectance (or transmittance) with an error estimate.
     Integrate(integrate::IntegrateArgs),
     /// Draw the paper's figure of an in-plane scan (brdf, dop, docp, eta) for model files,
@@ -41,6 +45,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
         Command::Models(a) => models::run(a),
+        Command::Fit(a) => fit::run(a),
         Command::Integrate(a) => integrate::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Paper(a) => paper::run(a),

@@ -20,7 +20,8 @@ use std::sync::Once;
 /// (licence in `assets/FONT-LICENSE.txt`), so that PNG output needs no system fonts.
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");
 
-fn register_font() {
+/// Registers the bundled font as "sans-serif", once; every figure calls it before drawing.
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The bundled font is a valid TrueType file; a failure here is a build defect.
