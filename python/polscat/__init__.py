@@ -11,12 +11,13 @@ The same model files and the same numbers as the ``polscat`` command line::
     p = m.parameters(60.0, theta_s, 0.0, polarization="45")
     p["brdf"], p["eta"], p["dop"], p["docp"]
 
+``Model.integrate`` and ``polscat.fit`` are the command line's ``integrate`` and ``fit``.
 Angles are in degrees and broadcast against each other as numpy's arguments do; a
 negative ``theta_s`` is the signed in-plane convention (``|theta_s|`` at ``phi_s + 180``).
 Invalid models, angles and polarizations raise ``ValueError`` with the command line's
 message.
 """
 
-from ._polscat import Model, __version__
+from ._polscat import FitResult, Model, __version__, fit
 
-__all__ = ["Model", "__version__"]
+__all__ = ["FitResult", "Model", "__version__", "fit"]

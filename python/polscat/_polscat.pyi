@@ -2,7 +2,7 @@
 
 from collections.abc import Sequence
 from os import PathLike
-from typing import Literal, overload
+from typing import Any, Literal, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -93,3 +93,46 @@ class Model:
         """``brdf`` (sr^-1), ``eta`` (degrees from s towards p), ``dop`` and ``docp`` of the
         scattered light, arrays of the broadcast shape; with ``stderr=True`` also
         ``brdf_se``, ``eta_se``, ``dop_se`` and ``docp_se``."""
+    def integrate(
+        self,
+        theta_i: _Angles,
+        polarization: _Polarization = "unpolarized",
+        *,
+        rel_tol: float = 1e-10,
+    ) -> tuple[_Array, _Array]:
+        """The directional–hemispherical reflectance (transmittance in transmission mode),
+        as ``polscat integrate``: for unit incident light of the given polarization at each
+        angle of incidence (degrees, any shape), the hemispherically integrated Stokes
+        vector, shape ``(..., 4)``, and the estimated absolute error of its ``I``, shape
+        ``(...)``."""
+
+class FitResult:
+    """The result of :func:`fit`."""
+
+    @property
+    def model(self) -> Model:
+        """The fitted model."""
+    @property
+    def toml(self) -> str:
+        """The model file with the fitted values (comments and layout kept), as
+        ``polscat fit -o`` writes it."""
+    @property
+    def report(self) -> dict[str, Any]:
+        """The report, as ``polscat fit --report`` writes it: ``parameters`` (each with
+        ``path``, ``value``, ``stderr``, ...), ``chi2``, ``dof``, ``iterations``,
+        ``correlation`` and more."""
+
+def fit(
+    model: str | PathLike[str],
+    data: str | PathLike[str],
+    free: Sequence[str],
+    *,
+    polarization: _Polarization | None = None,
+    max_iterations: int = 200,
+) -> FitResult:
+    """Fits a model file to a measured data file, as ``polscat fit MODEL DATA --free ...``.
+
+    Each entry of ``free`` is ``PATH`` or ``PATH=LO:HI``, with ``PATH`` as
+    ``component[I].KEY``, ``component[I].slopes.rms``, or a bare key for that key of every
+    component, tied. ``polarization`` (default ``45``) is the incident state of data rows
+    without a ``polarization`` column."""

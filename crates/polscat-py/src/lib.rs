@@ -8,7 +8,10 @@
 
 use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
 use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
-use polscat::config::{model_from_table, parse_model};
+use polscat::config::{model_from_table, parse_model, ConfigError};
+use polscat::data::read_measured;
+use polscat::fit::{FitError, FreeSpec, LevenbergMarquardt, ScanFit};
+use polscat::integrate;
 use polscat::{
     load_model, Estimate, Geometry, GeometryError, Polarization, PolarizationParameters, Stokes,
 };
@@ -277,22 +280,25 @@ fn put_mueller(m: &polscat::Mueller, out: &mut [f64]) {
 
 /// The incident polarization of a `polarization=` argument: a name as on the command
 /// line (`s`, `p`, `45`, `-45`, `R`, `L`, `unpolarized`, `"I,Q,U,V"`) or four numbers.
-fn polarization(arg: Option<&Bound<'_, PyAny>>) -> PyResult<Stokes> {
-    let pol = match arg {
-        None => Polarization::Plus45,
-        Some(a) => {
-            let text = if let Ok(s) = a.cast::<PyString>() {
-                s.to_str()?.to_string()
-            } else if let Ok(v) = a.extract::<Vec<f64>>() {
-                v.iter().map(f64::to_string).collect::<Vec<_>>().join(",")
-            } else {
-                a.str()?.to_str()?.to_string()
-            };
-            text.parse::<Polarization>()
-                .map_err(|e| value_error(format!("polarization: {e}")))?
-        }
+fn parse_polarization(a: &Bound<'_, PyAny>) -> PyResult<Polarization> {
+    let text = if let Ok(s) = a.cast::<PyString>() {
+        s.to_str()?.to_string()
+    } else if let Ok(v) = a.extract::<Vec<f64>>() {
+        v.iter().map(f64::to_string).collect::<Vec<_>>().join(",")
+    } else {
+        a.str()?.to_str()?.to_string()
     };
-    Ok(pol.stokes())
+    text.parse::<Polarization>()
+        .map_err(|e| value_error(format!("polarization: {e}")))
+}
+
+/// The Stokes vector of a `polarization=` argument, 45° linear if none is given.
+fn polarization(arg: Option<&Bound<'_, PyAny>>) -> PyResult<Stokes> {
+    Ok(match arg {
+        None => Polarization::Plus45,
+        Some(a) => parse_polarization(a)?,
+    }
+    .stokes())
 }
 
 /// A Python value as a TOML value; `key` (dotted) names it in errors.
@@ -517,12 +523,175 @@ impl Model {
         }
         Ok(dict)
     }
+    /// The directional–hemispherical reflectance (transmittance in transmission mode), as
+    /// `polscat integrate`: for unit incident light of the given polarization (default
+    /// unpolarized) at each angle of incidence theta_i (degrees, any array shape), the
+    /// hemispherically integrated Stokes vector, shape (..., 4), and the estimated
+    /// absolute error of its I, shape (...). `rel_tol` is the target relative error of I.
+    #[pyo3(signature = (theta_i, polarization = None, *, rel_tol = 1e-10))]
+    fn integrate<'py>(
+        &self,
+        py: Python<'py>,
+        theta_i: &Bound<'py, PyAny>,
+        polarization: Option<&Bound<'py, PyAny>>,
+        rel_tol: f64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let s_in = match polarization {
+            None => Polarization::Unpolarized.stokes(),
+            Some(_) => self::polarization(polarization)?,
+        };
+        if !(rel_tol > 0.0 && rel_tol.is_finite()) {
+            return Err(value_error(format!(
+                "rel_tol: must be positive, got {rel_tol}"
+            )));
+        }
+        let options = integrate::Options {
+            rel_tol,
+            ..integrate::Options::default()
+        };
+        let angles = Angles::extract(theta_i)?;
+        let view = angles.view();
+        let shape = view.shape().to_vec();
+        let thetas: Vec<f64> = view.iter().copied().collect();
+        for &t in &thetas {
+            if !t.is_finite() {
+                return Err(value_error(GeometryError::NotFinite(t)));
+            }
+        }
+        let model = &self.inner;
+        let results = py.detach(|| {
+            thetas
+                .iter()
+                .map(|&t| integrate::hemispherical(model, t.to_radians(), &s_in, &options))
+                .collect::<Result<Vec<_>, _>>()
+        });
+        let results = results.map_err(value_error)?;
+        let mut stokes_shape = shape.clone();
+        stokes_shape.push(4);
+        let stokes = PyArrayDyn::<f64>::zeros(py, stokes_shape, false);
+        let error = PyArrayDyn::<f64>::zeros(py, shape, false);
+        {
+            let mut s = stokes.try_readwrite().map_err(value_error)?;
+            let mut e = error.try_readwrite().map_err(value_error)?;
+            let s = s.as_slice_mut().map_err(value_error)?;
+            let e = e.as_slice_mut().map_err(value_error)?;
+            for (k, r) in results.iter().enumerate() {
+                s[4 * k..4 * k + 4].copy_from_slice(r.stokes.as_slice());
+                e[k] = r.error;
+            }
+        }
+        PyTuple::new(py, [stokes.into_any(), error.into_any()])
+    }
+}
+
+/// The result of [`fit`]: the fitted model, its model-file text and the report.
+#[pyclass(module = "polscat", frozen)]
+struct FitResult {
+    model: Py<Model>,
+    toml: String,
+    report: Py<PyDict>,
+}
+
+#[pymethods]
+impl FitResult {
+    /// The fitted model.
+    #[getter]
+    fn model(&self, py: Python<'_>) -> Py<Model> {
+        self.model.clone_ref(py)
+    }
+
+    /// The model file with the fitted values (comments and layout kept), as
+    /// `polscat fit -o` writes it.
+    #[getter]
+    fn toml(&self) -> &str {
+        &self.toml
+    }
+
+    /// The report, as `polscat fit --report` writes it: per parameter "path", "value",
+    /// "stderr" (and more), and "chi2", "dof", "iterations", the correlation matrix.
+    #[getter]
+    fn report(&self, py: Python<'_>) -> Py<PyDict> {
+        self.report.clone_ref(py)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let report = self.report.bind(py);
+        let get = |k: &str| {
+            report
+                .get_item(k)
+                .ok()
+                .flatten()
+                .map(|v| v.to_string())
+                .unwrap_or_default()
+        };
+        format!("FitResult(chi2={}, dof={})", get("chi2"), get("dof"))
+    }
+}
+
+/// Fits a model file to a measured data file, as `polscat fit MODEL DATA --free …`: the
+/// parameters named in `free` (each "PATH" or "PATH=LO:HI", PATH as `component[I].KEY`,
+/// `component[I].slopes.rms`, or a bare key for that key of every component, tied) are
+/// adjusted to minimize chi-square over every quantity in the data, weighted by its _err
+/// columns. `polarization` is the incident state of rows without a polarization column.
+/// Returns a FitResult (fitted model, its text, the report).
+#[pyfunction]
+#[pyo3(signature = (model, data, free, *, polarization = None, max_iterations = 200))]
+fn fit(
+    py: Python<'_>,
+    model: PathBuf,
+    data: PathBuf,
+    free: Vec<String>,
+    polarization: Option<&Bound<'_, PyAny>>,
+    max_iterations: usize,
+) -> PyResult<FitResult> {
+    let pol = match polarization {
+        None => Polarization::Plus45,
+        Some(p) => parse_polarization(p)?,
+    };
+    let specs = free
+        .iter()
+        .map(|f| {
+            f.parse::<FreeSpec>()
+                .map_err(|e| value_error(format!("free: {e}")))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let model_origin = model.display().to_string();
+    let text = std::fs::read_to_string(&model).map_err(|e| {
+        value_error(ConfigError::Read {
+            origin: model_origin.clone(),
+            message: e.to_string(),
+        })
+    })?;
+    let measured = read_measured(&data, pol).map_err(value_error)?;
+    let (report, fitted) = py
+        .detach(|| {
+            let problem = ScanFit::new(&text, &model_origin, &measured, &specs)?;
+            let solver = LevenbergMarquardt::new().with_max_iterations(max_iterations);
+            let report = polscat::fit::fit(&problem, &solver, |_| {})?;
+            let fitted = problem.fitted_text(&report.values())?;
+            Ok::<_, FitError>((report, fitted))
+        })
+        .map_err(value_error)?;
+    let inner = parse_model(&fitted, &model_origin).map_err(value_error)?;
+    let json = serde_json::to_string(&report).map_err(value_error)?;
+    let report = py
+        .import("json")?
+        .call_method1("loads", (json,))?
+        .cast_into::<PyDict>()?
+        .unbind();
+    Ok(FitResult {
+        model: Py::new(py, Model { inner })?,
+        toml: fitted,
+        report,
+    })
 }
 
 /// The polscat models on numpy arrays.
 #[pymodule]
 fn _polscat(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
+    m.add_class::<FitResult>()?;
+    m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
