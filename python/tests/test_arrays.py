@@ -192,3 +192,36 @@ def test_results_can_be_written_into_an_existing_array(red):
     s_out = np.empty((2, 7, 4))
     assert red.stokes(ti, ts, 0.0, "p", out=s_out) is s_out
     np.testing.assert_array_equal(s_out, red.stokes(ti, ts, 0.0, "p"))
+
+
+def test_evaluation_lets_other_python_threads_run(red):
+    # The evaluation releases the GIL: while one thread is inside a long mueller call, the
+    # main thread keeps running Python code throughout. (Held, the main thread would get
+    # at most one switch interval, 1 ms here, at the start of the call.)
+    import sys
+    import threading
+    import time
+
+    ts = np.random.default_rng(3).uniform(-89.0, 89.0, 1_000_000)
+    window = {}
+
+    def work():
+        window["start"] = time.perf_counter()
+        red.mueller(60.0, ts, 0.0)
+        window["end"] = time.perf_counter()
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(0.001)
+    try:
+        thread = threading.Thread(target=work)
+        ticks = []
+        thread.start()
+        while thread.is_alive():
+            ticks.append(time.perf_counter())
+        thread.join()
+    finally:
+        sys.setswitchinterval(interval)
+    start, end = window["start"], window["end"]
+    inside = [t for t in ticks if start < t < end]
+    assert end - start > 0.02, "the call is too short to tell"
+    assert inside and inside[-1] - inside[0] > 0.5 * (end - start), (len(inside), end - start)
