@@ -4,7 +4,9 @@
 //! shape, and evaluated on arrays of angles in degrees that broadcast against each other
 //! as numpy's arguments do. The geometries are validated and converted while the GIL is
 //! held; the evaluation itself runs with the GIL released, in parallel over all cores,
-//! and writes straight into the arrays that are returned.
+//! and writes straight into the arrays that are returned. `Model.integrate` and the
+//! function `fit` are the command line's `integrate` and `fit` over the same library
+//! calls, so their numbers are the command line's too.
 
 use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
 use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
