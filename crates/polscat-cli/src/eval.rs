@@ -117,9 +117,7 @@ pub fn plan_geometries(
 /// of `F` taken as independent; [`polscat::Model::stokes_many`] does better for Monte
 /// Carlo models, and `eval` uses that for them).
 pub fn stokes_of(e: &Estimate, s_in: &Stokes) -> (Stokes, Stokes) {
-    let s = e.value * s_in;
-    let var = e.stderr.component_mul(&e.stderr) * s_in.component_mul(s_in);
-    (s, var.map(f64::sqrt))
+    e.stokes(s_in)
 }
 
 /// A progress bar on stderr for Monte Carlo evaluations of `len` geometries, shown only

@@ -38,6 +38,15 @@ impl Estimate {
             stderr: Mueller::zeros(),
         }
     }
+
+    /// The scattered Stokes vector `F·S` for incident light `s_in` (THEORY.md Sec. 2), with
+    /// its standard error, the elements of `F` taken as independent:
+    /// `se_r = sqrt(Σ_c (se_rc · s_c)²)`.
+    pub fn stokes(&self, s_in: &Stokes) -> (Stokes, Stokes) {
+        let s = self.value * s_in;
+        let var = self.stderr.component_mul(&self.stderr) * s_in.component_mul(s_in);
+        (s, var.map(f64::sqrt))
+    }
 }
 
 /// An ideal depolarizing Lambertian reflector: `F = ρ/π · D`.
@@ -99,7 +108,9 @@ impl Component {
     }
 
     /// The estimate at one geometry in a supported mode.
-    #[inline]
+    // Always inlined, so that the zero standard errors of the closed-form components cost
+    // nothing where only the value is used (`Model::mueller`).
+    #[inline(always)]
     pub fn estimate(&self, g: &Geometry, mode: Mode) -> Estimate {
         if let Component::RoughSubsurface(r) = self {
             return r.estimate(g);
