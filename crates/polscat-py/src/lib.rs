@@ -16,6 +16,7 @@ use polscat::fit::{FitError, FreeSpec, LevenbergMarquardt, ScanFit};
 use polscat::integrate;
 use polscat::{
     load_model, Estimate, Geometry, GeometryError, Polarization, PolarizationParameters, Stokes,
+    StokesEstimate,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -163,17 +164,20 @@ impl Geometries {
     ///
     /// # Errors
     /// ValueError naming the first invalid geometry, or what is wrong with `out`.
+    // The arrays' shapes, the two estimate options and the output slot are all needed.
+    #[allow(clippy::too_many_arguments)]
     fn evaluate<'py, F>(
         &self,
         py: Python<'py>,
         model: &polscat::Model,
         tails: &[&[usize]],
         with_stderr: bool,
+        s_in: Option<&Stokes>,
         out: Option<&Bound<'py, PyAny>>,
         write: F,
     ) -> PyResult<Vec<Bound<'py, PyArrayDyn<f64>>>>
     where
-        F: Fn(&Estimate, usize, &mut [&mut [f64]]) + Sync,
+        F: Fn(&Estimate, Option<&StokesEstimate>, usize, &mut [&mut [f64]]) + Sync,
     {
         let n = self.theta_i.len();
         let shape_of = |tail: &[usize]| {
@@ -226,10 +230,37 @@ impl Geometries {
             }
         }
         let invalid = AtomicBool::new(false);
+        // Monte Carlo models are evaluated as one batch, as `polscat eval` does: the
+        // incident side is then drawn once per angle of incidence, and Stokes vectors are
+        // estimated directly, with their covariance.
+        let mut batch: Option<(Vec<Estimate>, Vec<StokesEstimate>)> = None;
+        if model.is_monte_carlo() {
+            let geometries: Result<Vec<Geometry>, _> = (0..n).map(|k| self.geometry(k)).collect();
+            let Ok(geometries) = geometries else {
+                return Err(self.first_error());
+            };
+            batch = Some(py.detach(|| match s_in {
+                Some(s) => (Vec::new(), model.stokes_many(&geometries, s, &|_| {})),
+                None => (
+                    model.estimate_many_with_progress(&geometries, &|_| {}),
+                    Vec::new(),
+                ),
+            }));
+        }
+        let unused = Estimate::exact(polscat::Mueller::zeros());
         py.detach(|| {
             let run = |(b, mut slices): (usize, Vec<&mut [f64]>)| {
                 let start = b * BLOCK;
                 for (j, k) in (start..(start + BLOCK).min(n)).enumerate() {
+                    if let Some((estimates, stokes)) = &batch {
+                        write(
+                            estimates.get(k).unwrap_or(&unused),
+                            stokes.get(k),
+                            j,
+                            &mut slices,
+                        );
+                        continue;
+                    }
                     let Ok(g) = self.geometry(k) else {
                         invalid.store(true, Ordering::Relaxed);
                         return;
@@ -239,7 +270,7 @@ impl Geometries {
                     } else {
                         Estimate::exact(model.mueller(&g))
                     };
-                    write(&e, j, &mut slices);
+                    write(&e, None, j, &mut slices);
                 }
             };
             if blocks.len() <= 1 {
@@ -253,6 +284,27 @@ impl Geometries {
             return Err(self.first_error());
         }
         Ok(arrays)
+    }
+}
+
+/// The scattered Stokes vector, its standard error and covariance: from the batch
+/// estimate `st` where there is one (Monte Carlo models), else from the Mueller estimate
+/// (whose elements' errors are then independent).
+fn stokes_of(
+    e: &Estimate,
+    st: Option<&StokesEstimate>,
+    s_in: &Stokes,
+) -> (Stokes, Stokes, polscat::Mueller) {
+    match st {
+        Some(st) => (st.value, st.stderr, st.covariance),
+        None => {
+            let (s, se) = e.stokes(s_in);
+            (
+                s,
+                se,
+                polscat::Mueller::from_diagonal(&se.component_mul(&se)),
+            )
+        }
     }
 }
 
@@ -446,7 +498,7 @@ impl Model {
         } else {
             &[&[4, 4]]
         };
-        let arrays = g.evaluate(py, &self.inner, tails, stderr, out, |e, j, o| {
+        let arrays = g.evaluate(py, &self.inner, tails, stderr, None, out, |e, _, j, o| {
             put_mueller(&e.value, &mut o[0][16 * j..16 * j + 16]);
             if let Some(se) = o.get_mut(1) {
                 put_mueller(&e.stderr, &mut se[16 * j..16 * j + 16]);
@@ -475,13 +527,21 @@ impl Model {
         let s_in = self::polarization(polarization)?;
         let g = Geometries::new(theta_i, theta_s, phi_s)?;
         let tails: &[&[usize]] = if stderr { &[&[4], &[4]] } else { &[&[4]] };
-        let arrays = g.evaluate(py, &self.inner, tails, stderr, out, |e, j, o| {
-            let (s, se) = e.stokes(&s_in);
-            o[0][4 * j..4 * j + 4].copy_from_slice(s.as_slice());
-            if let Some(o) = o.get_mut(1) {
-                o[4 * j..4 * j + 4].copy_from_slice(se.as_slice());
-            }
-        })?;
+        let arrays = g.evaluate(
+            py,
+            &self.inner,
+            tails,
+            stderr,
+            Some(&s_in),
+            out,
+            |e, st, j, o| {
+                let (s, se, _) = stokes_of(e, st, &s_in);
+                o[0][4 * j..4 * j + 4].copy_from_slice(s.as_slice());
+                if let Some(o) = o.get_mut(1) {
+                    o[4 * j..4 * j + 4].copy_from_slice(se.as_slice());
+                }
+            },
+        )?;
         pair_or_single(py, arrays)
     }
 
@@ -503,19 +563,27 @@ impl Model {
         let g = Geometries::new(theta_i, theta_s, phi_s)?;
         const SCALAR: &[usize] = &[];
         let tails: &[&[usize]] = if stderr { &[SCALAR; 8] } else { &[SCALAR; 4] };
-        let out = g.evaluate(py, &self.inner, tails, stderr, None, |e, j, o| {
-            let (s, se) = e.stokes(&s_in);
-            let p = PolarizationParameters::of(&s);
-            for (k, x) in [p.brdf, p.eta, p.dop, p.docp].into_iter().enumerate() {
-                o[k][j] = x;
-            }
-            if o.len() == 8 {
-                let pe = PolarizationParameters::stderr_of(&s, &se);
-                for (k, x) in [pe.brdf, pe.eta, pe.dop, pe.docp].into_iter().enumerate() {
-                    o[4 + k][j] = x;
+        let out = g.evaluate(
+            py,
+            &self.inner,
+            tails,
+            stderr,
+            Some(&s_in),
+            None,
+            |e, st, j, o| {
+                let (s, _, cov) = stokes_of(e, st, &s_in);
+                let p = PolarizationParameters::of(&s);
+                for (k, x) in [p.brdf, p.eta, p.dop, p.docp].into_iter().enumerate() {
+                    o[k][j] = x;
                 }
-            }
-        })?;
+                if o.len() == 8 {
+                    let pe = PolarizationParameters::stderr_with_covariance(&s, &cov);
+                    for (k, x) in [pe.brdf, pe.eta, pe.dop, pe.docp].into_iter().enumerate() {
+                        o[4 + k][j] = x;
+                    }
+                }
+            },
+        )?;
         let names = [
             "brdf", "eta", "dop", "docp", "brdf_se", "eta_se", "dop_se", "docp_se",
         ];
