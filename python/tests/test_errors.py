@@ -76,7 +76,7 @@ def test_a_missing_model_file_is_a_value_error_naming_it(tmp_path):
 def test_dict_models_are_validated_like_files():
     with pytest.raises(ValueError) as e:
         polscat.Model.from_dict({"component": [{"type": "facet", "n": 1.5, "slopes": {"distribution": "gaussian", "rms": -1}}]})
-    assert str(e.value) == "<dict>: component[0] (facet): key 'slopes.rms': value -1 is out of range; valid: rms > 0"
+    assert str(e.value) == "<dict>: component[0] (facet): key 'slopes.rms': value -1 is out of range; valid: 1e-12 ≤ rms ≤ 1e6"
     with pytest.raises(ValueError, match="unknown key"):
         polscat.Model.from_dict({"component": [{"type": "lambertian", "reflectance": 0.5}], "colour": "red"})
     with pytest.raises(ValueError, match=r"<dict>: key 'component\[0\]\.n': a value of type 'object' has no model-file form"):

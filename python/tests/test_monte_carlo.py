@@ -44,8 +44,13 @@ def test_monte_carlo_errors_propagate_to_stokes_and_parameters(rough):
     ts = np.linspace(-60.0, 60.0, 5)
     m, se = rough.mueller(40.0, ts, 0.0, stderr=True)
     s, s_se = rough.stokes(40.0, ts, 0.0, "p", stderr=True)
-    # p-polarized light (1, -1, 0, 0): se_I = sqrt(se00² + se01²).
-    np.testing.assert_allclose(s_se[:, 0], np.hypot(se[:, 0, 0], se[:, 0, 1]), rtol=1e-12)
+    # p-polarized light (1, -1, 0, 0): I = m00 - m01. Its error is estimated from the
+    # per-sample Stokes vectors, so it carries the correlation of m00 and m01 and lies
+    # between the bounds that any correlation allows.
+    np.testing.assert_allclose(s[:, 0], m[:, 0, 0] - m[:, 0, 1], rtol=1e-12)
+    assert np.all(s_se[:, 0] <= (se[:, 0, 0] + se[:, 0, 1]) * (1 + 1e-12))
+    assert np.all(s_se[:, 0] >= np.abs(se[:, 0, 0] - se[:, 0, 1]) * (1 - 1e-12))
+    assert np.all(s_se[:, 0] > 0)
     p = rough.parameters(40.0, ts, 0.0, polarization="p", stderr=True)
     np.testing.assert_array_equal(p["brdf_se"], s_se[:, 0])
     assert np.all(p["dop_se"] > 0)

@@ -60,22 +60,41 @@ fn component_json(c: &ComponentSpec) -> String {
     )
 }
 
+/// Appends one formatted line to a `String`.
+macro_rules! push_line {
+    ($out:ident, $($arg:tt)*) => {{
+        $out.push_str(&format!($($arg)*));
+        $out.push('\n');
+    }};
+}
+
 pub fn run(a: ModelsArgs) -> anyhow::Result<()> {
+    // Built in memory and written at once, so a closed pipe is an error to report, not a
+    // panic of `println!`.
+    let mut out = String::new();
     if a.format == Format::Json {
         let list: Vec<String> = COMPONENTS.iter().map(component_json).collect();
         let slopes: Vec<String> = SLOPE_PARAMS.iter().map(param_json).collect();
-        println!(
+        push_line!(
+            out,
             "{{\"components\": [\n{}\n], \"slopes\": [{}]}}",
             list.join(",\n"),
             slopes.join(", ")
         );
-        return Ok(());
+        return write_stdout(&out);
     }
-    println!("Component types of a model file ([[component]] tables, `type = \"...\"`).");
-    println!("A model file may set mode = \"reflection\" (default) or \"transmission\".\n");
+    push_line!(
+        out,
+        "Component types of a model file ([[component]] tables, `type = \"...\"`)."
+    );
+    push_line!(
+        out,
+        "A model file may set mode = \"reflection\" (default) or \"transmission\".\n"
+    );
     for c in COMPONENTS {
         let modes: Vec<&str> = c.modes.iter().map(|m| m.name()).collect();
-        println!(
+        push_line!(
+            out,
             "{}\n  {}\n  modes: {}",
             c.type_name,
             c.doc,
@@ -87,7 +106,8 @@ pub fn run(a: ModelsArgs) -> anyhow::Result<()> {
             } else {
                 format!(" [{}]", p.unit)
             };
-            println!(
+            push_line!(
+                out,
                 "  {:<12} {}{unit}\n  {:<12} values: {}; default: {}",
                 p.key,
                 p.doc,
@@ -96,11 +116,12 @@ pub fn run(a: ModelsArgs) -> anyhow::Result<()> {
                 default(p)
             );
         }
-        println!();
+        out.push('\n');
     }
-    println!("slopes = {{ distribution, rms }}");
+    push_line!(out, "slopes = {{ distribution, rms }}");
     for p in SLOPE_PARAMS {
-        println!(
+        push_line!(
+            out,
             "  {:<12} {}\n  {:<12} values: {}; default: {}",
             p.key,
             p.doc,
@@ -109,5 +130,13 @@ pub fn run(a: ModelsArgs) -> anyhow::Result<()> {
             default(p)
         );
     }
+    write_stdout(&out)
+}
+
+fn write_stdout(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    stdout.write_all(text.as_bytes())?;
+    stdout.flush()?;
     Ok(())
 }

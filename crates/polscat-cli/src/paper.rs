@@ -591,7 +591,8 @@ pub fn make(figure: Figure, out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf
 
 pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     for p in make(a.figure, &a.out, a.png)? {
-        println!("{}", p.display());
+        use std::io::Write;
+        writeln!(std::io::stdout().lock(), "{}", p.display())?;
     }
     Ok(())
 }

@@ -58,16 +58,24 @@ impl Range {
 
     /// The range written as an inequality on `key`, e.g. `-1 < g < 1` or `n > 0`.
     pub fn describe(&self, key: &str) -> String {
+        // Plain decimals for ordinary bounds, exponents for the magnitude guards (1e-12, 1e6).
+        let num = |x: f64| {
+            if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) {
+                format!("{x:e}")
+            } else {
+                format!("{x}")
+            }
+        };
         let lo = if self.min_open { "<" } else { "≤" };
         let hi = if self.max_open { "<" } else { "≤" };
         match (self.min.is_finite(), self.max.is_finite()) {
-            (true, true) => format!("{} {lo} {key} {hi} {}", self.min, self.max),
+            (true, true) => format!("{} {lo} {key} {hi} {}", num(self.min), num(self.max)),
             (true, false) => format!(
                 "{key} {} {}",
                 if self.min_open { ">" } else { "≥" },
-                self.min
+                num(self.min)
             ),
-            (false, true) => format!("{key} {hi} {}", self.max),
+            (false, true) => format!("{key} {hi} {}", num(self.max)),
             (false, false) => format!("{key} finite"),
         }
     }
@@ -603,7 +611,7 @@ impl Reader<'_> {
             None => {
                 return Err(self.err(
                     "slopes.rms",
-                    "missing (required; valid: 0.000000000001 ≤ rms ≤ 1000000)".into(),
+                    format!("missing (required; valid: {})", SLOPE_RMS.describe("rms")),
                 ))
             }
             Some(toml::Value::Float(x)) => *x,
@@ -628,7 +636,10 @@ impl Reader<'_> {
         SlopeDistribution::new(family, rms).map_err(|_| {
             self.err(
                 "slopes.rms",
-                format!("value {rms} is out of range; valid: rms > 0"),
+                format!(
+                    "value {rms} is out of range; valid: {}",
+                    range.describe("rms")
+                ),
             )
         })
     }
