@@ -3,7 +3,7 @@
 use crate::fit_plot;
 use crate::plot::write_atomically;
 use anyhow::{anyhow, Context};
-use polscat::data::read_measured;
+use polscat::data::{read_measured_where, RowFilter};
 use polscat::fit::{fit, FitReport, FreeSpec, LevenbergMarquardt, Progress, ScanFit};
 use polscat::Polarization;
 use std::io::IsTerminal;
@@ -39,6 +39,10 @@ pub struct FitArgs {
     /// Draw the data, the fitted curves and the residuals (in standard errors) to an SVG file.
     #[arg(long, value_name = "FIG.svg")]
     pub plot: Option<PathBuf>,
+    /// Keep only the data rows whose COLUMN equals VALUE (e.g. wavelength=0.633), for a
+    /// file that holds several measurements; repeat to require several.
+    #[arg(long = "where", value_name = "COLUMN=VALUE")]
+    pub filters: Vec<String>,
     /// Iteration limit of the solver.
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
@@ -65,7 +69,17 @@ pub fn run(a: FitArgs) -> anyhow::Result<()> {
     let model_origin = a.model.display().to_string();
     let text = std::fs::read_to_string(&a.model)
         .with_context(|| format!("{model_origin}: cannot read the model file"))?;
-    let data = read_measured(&a.data, polarization)?;
+    let filters = a
+        .filters
+        .iter()
+        .map(|f| f.parse::<RowFilter>().map_err(|e| anyhow!("--where {e}")))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut data = read_measured_where(&a.data, polarization, &filters)?;
+    if !filters.is_empty() {
+        // The report and summary say which rows were fitted.
+        let sel: Vec<String> = filters.iter().map(|f| f.to_string()).collect();
+        data.origin = format!("{} where {}", data.origin, sel.join(" and "));
+    }
     let problem = ScanFit::new(&text, &model_origin, &data, &specs)?;
 
     let bar = (problem.is_monte_carlo()? && std::io::stderr().is_terminal()).then(|| {

@@ -11,7 +11,7 @@ use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
-use polscat::data::{read_measured, MeasuredData, Quantity};
+use polscat::data::{read_measured_where, MeasuredData, Quantity, RowFilter};
 use polscat::{load_model, Mode, Mueller, Polarization, PolarizationParameters, Stokes};
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -1209,6 +1209,10 @@ pub struct PlotArgs {
     /// the given incidence are drawn with error bars.
     #[arg(long)]
     pub data: Option<PathBuf>,
+    /// Keep only the data rows whose COLUMN equals VALUE (e.g. wavelength=0.633), for a
+    /// file that holds several measurements; repeat to require several.
+    #[arg(long = "where", value_name = "COLUMN=VALUE", requires = "data")]
+    pub filters: Vec<String>,
     /// A title above the figure.
     #[arg(long)]
     pub title: Option<String>,
@@ -1248,6 +1252,11 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
         .polarization
         .parse()
         .map_err(|e| anyhow::anyhow!("--polarization: {e}"))?;
+    let filters = a
+        .filters
+        .iter()
+        .map(|f| f.parse::<RowFilter>().map_err(|e| anyhow::anyhow!("--where {e}")))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let rows = plan_geometries(Some(&a.incidence), Some(&a.scan), "0", None)?;
     let theta_i = rows[0].theta_i;
     let models = a
@@ -1257,7 +1266,7 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let data = match &a.data {
         Some(path) => {
-            let d = read_measured(path, pol)?;
+            let d = read_measured_where(path, pol, &filters)?;
             let points = data_points(&d, theta_i, pol);
             if points.is_empty() {
                 bail!(

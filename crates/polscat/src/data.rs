@@ -314,6 +314,57 @@ pub fn read_geometries(path: &Path) -> Result<Vec<GeometryRow>, DataError> {
     Ok(rows)
 }
 
+/// A selection of the rows of a measured-data file by the value of one of its other
+/// columns, written `COLUMN=VALUE` (e.g. `wavelength=0.633`): a row is kept when that
+/// cell is a number equal to `VALUE` to 1e-9 relative (so `0.633` matches `0.6330`).
+///
+/// A file that holds several measurements side by side — the same geometries at several
+/// wavelengths, say — is fitted or plotted one measurement at a time this way.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RowFilter {
+    /// The column's name as in the header.
+    pub column: String,
+    /// The value a kept row has in that column.
+    pub value: f64,
+}
+
+impl RowFilter {
+    /// Whether `x` counts as equal to the selected value.
+    pub fn matches(&self, x: f64) -> bool {
+        (x - self.value).abs() <= 1e-9 * self.value.abs().max(x.abs()).max(1e-300)
+    }
+}
+
+impl std::str::FromStr for RowFilter {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (column, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("'{s}': expected COLUMN=VALUE, e.g. wavelength=0.633"))?;
+        let column = column.trim();
+        if column.is_empty() {
+            return Err(format!("'{s}': the column name is empty"));
+        }
+        let value: f64 = value
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| format!("'{s}': '{}' is not a finite number", value.trim()))?;
+        Ok(RowFilter {
+            column: column.to_string(),
+            value,
+        })
+    }
+}
+
+impl fmt::Display for RowFilter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}={}", self.column, self.value)
+    }
+}
+
 /// Reads a measured-data file. `default_polarization` applies to rows without a
 /// `polarization` column (CONTRACT.md: default 45°).
 ///
@@ -324,8 +375,23 @@ pub fn read_measured(
     path: &Path,
     default_polarization: Polarization,
 ) -> Result<MeasuredData, DataError> {
+    read_measured_where(path, default_polarization, &[])
+}
+
+/// [`read_measured`], keeping only the rows that satisfy every one of `filters`
+/// (none: every row).
+///
+/// # Errors
+/// As [`read_measured`]; also a filter naming a column the file does not have (the error
+/// lists the columns), a non-numeric cell in a filtered column (its line), and a
+/// selection that keeps no row (the error lists the values the column does hold).
+pub fn read_measured_where(
+    path: &Path,
+    default_polarization: Polarization,
+    filters: &[RowFilter],
+) -> Result<MeasuredData, DataError> {
     let table = Table::read(path)?;
-    measured_from_table(table, default_polarization)
+    measured_from_table(table, default_polarization, filters)
 }
 
 /// [`read_measured`] from text in memory; `origin` names it in errors.
@@ -338,14 +404,89 @@ pub fn parse_measured(
     default_polarization: Polarization,
 ) -> Result<MeasuredData, DataError> {
     let table = Table::from_reader(text.as_bytes(), origin.to_string())?;
-    measured_from_table(table, default_polarization)
+    measured_from_table(table, default_polarization, &[])
+}
+
+/// [`parse_measured`] with row filters, as [`read_measured_where`].
+///
+/// # Errors
+/// As [`read_measured_where`].
+pub fn parse_measured_where(
+    text: &str,
+    origin: &str,
+    default_polarization: Polarization,
+    filters: &[RowFilter],
+) -> Result<MeasuredData, DataError> {
+    let table = Table::from_reader(text.as_bytes(), origin.to_string())?;
+    measured_from_table(table, default_polarization, filters)
+}
+
+/// The column of each filter, or an error naming the missing one and the columns there are.
+fn filter_columns(table: &Table, filters: &[RowFilter]) -> Result<Vec<usize>, DataError> {
+    filters
+        .iter()
+        .map(|f| {
+            table.column(&f.column).ok_or_else(|| {
+                table.err(format!(
+                    "no column '{}' to select rows by ({f}); the columns are {}",
+                    f.column,
+                    table.headers.join(",")
+                ))
+            })
+        })
+        .collect()
+}
+
+/// Whether a row passes every filter; a non-numeric cell in a filtered column is an error.
+fn row_selected(
+    table: &Table,
+    line: u64,
+    rec: &csv::StringRecord,
+    filters: &[RowFilter],
+    fcols: &[usize],
+) -> Result<bool, DataError> {
+    for (f, &c) in filters.iter().zip(fcols) {
+        match table.number(line, rec, c)? {
+            Some(x) if f.matches(x) => {}
+            _ => return Ok(false),
+        }
+    }
+    Ok(true)
+}
+
+/// The error of a selection that kept no row: the distinct values of each filtered column.
+fn nothing_selected(table: &Table, filters: &[RowFilter], fcols: &[usize]) -> DataError {
+    let held: Vec<String> = filters
+        .iter()
+        .zip(fcols)
+        .map(|(f, &c)| {
+            let mut values: Vec<String> = Vec::new();
+            for (_, rec) in &table.rows {
+                let v = rec.get(c).unwrap_or("").to_string();
+                if !v.is_empty() && !values.contains(&v) {
+                    values.push(v);
+                }
+            }
+            let shown = values.len().min(12);
+            let more = if values.len() > shown { ", …" } else { "" };
+            format!("'{}' holds {}{more}", f.column, values[..shown].join(", "))
+        })
+        .collect();
+    let sel: Vec<String> = filters.iter().map(|f| f.to_string()).collect();
+    table.err(format!(
+        "no data row has {}; {}",
+        sel.join(" and "),
+        held.join("; ")
+    ))
 }
 
 fn measured_from_table(
     table: Table,
     default_polarization: Polarization,
+    filters: &[RowFilter],
 ) -> Result<MeasuredData, DataError> {
     let cols = table.geometry_columns()?;
+    let fcols = filter_columns(&table, filters)?;
     let pol_col = table.column("polarization");
     let mut quantities = Vec::new();
     let mut qcols = Vec::new();
@@ -363,6 +504,9 @@ fn measured_from_table(
     }
     let mut points = Vec::with_capacity(table.rows.len());
     for (line, rec) in &table.rows {
+        if !row_selected(&table, *line, rec, filters, &fcols)? {
+            continue;
+        }
         let row = table.geometry(*line, rec, cols)?;
         let polarization = match pol_col {
             Some(c) if !rec.get(c).unwrap_or("").is_empty() => rec[c]
@@ -404,6 +548,9 @@ fn measured_from_table(
             polarization,
             observations,
         });
+    }
+    if points.is_empty() && !filters.is_empty() && !table.rows.is_empty() {
+        return Err(nothing_selected(&table, filters, &fcols));
     }
     if points.is_empty() {
         return Err(table.err("no data rows".into()));

@@ -1,0 +1,256 @@
+//! The measured example `examples/ptfe/`: NIST's Mueller-matrix BRDF of sintered PTFE at
+//! 633 nm. These tests keep the example honest (the file loads as described, the
+//! committed fit is what the program finds) and record what the data say about their
+//! polarization basis (README of the example).
+
+use polscat::data::{read_measured, MeasuredData, MeasuredPoint, Quantity};
+use polscat::fit::{fit, FreeSpec, LevenbergMarquardt, ScanFit};
+use polscat::{parse_model, Geometry, Polarization};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/ptfe")
+        .join(name)
+}
+
+fn data() -> MeasuredData {
+    read_measured(&example("ptfe-633nm.csv"), Polarization::Plus45).unwrap()
+}
+
+/// The 4×4 measured Mueller matrix of a point (row-major), and `m00_err`.
+fn mueller(p: &MeasuredPoint) -> ([f64; 16], f64) {
+    let mut m = [f64::NAN; 16];
+    let mut err = f64::NAN;
+    for o in &p.observations {
+        if let Quantity::Mueller(r, c) = o.quantity {
+            m[4 * r + c] = o.value;
+            if (r, c) == (0, 0) {
+                err = o.err.unwrap();
+            }
+        }
+    }
+    (m, err)
+}
+
+/// Elements THEORY.md's s/p basis makes odd under φs → −φs for an isotropic sample: the
+/// mirror y → −y reverses ŝ = k × ẑ and keeps p̂, so U and V change sign and
+/// `F(−φs) = D F(φs) D`, `D = diag(1, 1, −1, −1)`.
+fn odd_under_mirror(e: usize) -> bool {
+    (e / 4 >= 2) != (e % 4 >= 2)
+}
+
+/// Points keyed by (θi, θs, φs mod 360) in hundredths of a degree.
+fn keyed(d: &MeasuredData) -> HashMap<(i64, i64, i64), [f64; 16]> {
+    let key = |x: f64| (x * 100.0).round() as i64;
+    d.points
+        .iter()
+        .map(|p| {
+            let r = p.row;
+            (
+                (
+                    key(r.theta_i),
+                    key(r.theta_s),
+                    key(r.phi_s.rem_euclid(360.0)).rem_euclid(36000),
+                ),
+                mueller(p).0,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn ptfe_subset_is_the_633_nm_measurement_at_six_incidences_with_one_percent_errors() {
+    let d = data();
+    assert_eq!(d.points.len(), 1824);
+    assert_eq!(
+        d.quantities,
+        (0..16)
+            .map(|i| Quantity::Mueller(i / 4, i % 4))
+            .collect::<Vec<_>>()
+    );
+    let mut per_incidence: Vec<(f64, usize)> = Vec::new();
+    for p in &d.points {
+        match per_incidence.iter_mut().find(|(t, _)| *t == p.row.theta_i) {
+            Some((_, n)) => *n += 1,
+            None => per_incidence.push((p.row.theta_i, 1)),
+        }
+        assert_eq!(p.observations.len(), 16);
+        let (m, err) = mueller(p);
+        assert!(m[0] > 0.0);
+        // Every element's error is the estimate 1 % of m00 (to the file's 3 digits).
+        assert!((err / m[0] - 0.01).abs() < 6e-5, "{err} vs {}", m[0]);
+        for o in &p.observations {
+            assert_eq!(o.err, Some(err));
+        }
+    }
+    assert_eq!(
+        per_incidence,
+        vec![
+            (0.001, 304),
+            (15.0, 303),
+            (30.0, 304),
+            (45.0, 304),
+            (60.0, 304),
+            (75.0, 305)
+        ]
+    );
+}
+
+#[test]
+fn ptfe_data_have_the_mirror_symmetry_that_the_sp_basis_predicts() {
+    let pts = keyed(&data());
+    let (mut odd, mut even, mut pairs) = ([0.0; 16], [0.0; 16], 0usize);
+    for (&(ti, ts, ps), m) in &pts {
+        if !(1..18000).contains(&ps) {
+            continue;
+        }
+        let Some(mirror) = pts.get(&(ti, ts, 36000 - ps)) else {
+            continue;
+        };
+        pairs += 1;
+        let m00 = 0.5 * (m[0] + mirror[0]);
+        for e in 0..16 {
+            odd[e] += (0.5 * (m[e] - mirror[e]) / m00).powi(2);
+            even[e] += (0.5 * (m[e] + mirror[e]) / m00).powi(2);
+        }
+    }
+    assert!(pairs > 600, "{pairs} mirror pairs");
+    let rms = |s: f64| (s / pairs as f64).sqrt();
+    for e in 0..16 {
+        let (o, v) = (rms(odd[e]), rms(even[e]));
+        println!(
+            "m{}{}: odd part {o:.4}, even part {v:.4} (of m00)",
+            e / 4,
+            e % 4
+        );
+        // The part the symmetry forbids is at the noise level (1 % / √2 ≈ 0.007).
+        let forbidden = if odd_under_mirror(e) { v } else { o };
+        assert!(forbidden < 0.012, "m{}{}: {forbidden}", e / 4, e % 4);
+    }
+    // Where the elements are large, the allowed part is many times the forbidden one.
+    for e in [6, 9] {
+        assert!(rms(odd[e]) > 4.0 * rms(even[e]), "m{}{}", e / 4, e % 4);
+    }
+    for e in [5, 10, 15] {
+        assert!(rms(even[e]) > 4.0 * rms(odd[e]), "m{}{}", e / 4, e % 4);
+    }
+}
+
+#[test]
+fn ptfe_data_are_reciprocal_within_their_noise() {
+    // F(θi, θs, φs) = Q F(θs, θi, −φs)ᵀ Q, Q = diag(1, 1, −1, 1) (THEORY.md Sec. 1).
+    let pts = keyed(&data());
+    let q = [1.0, 1.0, -1.0, 1.0];
+    let (mut sum, mut n, mut pairs) = (0.0, 0usize, 0usize);
+    for (&(ti, ts, ps), m) in &pts {
+        let partner = (ts, ti, (36000 - ps).rem_euclid(36000));
+        if partner <= (ti, ts, ps) {
+            continue; // each pair once; a geometry that is its own partner says nothing
+        }
+        let Some(r) = pts.get(&partner) else { continue };
+        pairs += 1;
+        for i in 0..4 {
+            for j in 0..4 {
+                let reciprocal = q[i] * r[4 * j + i] * q[j];
+                sum += ((m[4 * i + j] - reciprocal) / m[0]).powi(2);
+                n += 1;
+            }
+        }
+    }
+    let rms = (sum / n as f64).sqrt();
+    println!("{pairs} reciprocal pairs, rms difference {rms:.4} of m00");
+    assert!(pairs >= 10, "{pairs}");
+    // Two independent 1 % errors differ by √2 %; allow for the estimate being rough.
+    assert!(rms < 2.0 * 2f64.sqrt() * 0.01, "{rms}");
+}
+
+/// The mean over azimuth of `m11/m00` and its cos 2φs Fourier coefficient, at normal
+/// incidence and `θs ≥ 20°`, for the measured matrices or a model's.
+fn normal_incidence_m11_moments(d: &MeasuredData, m11_over_m00: &[f64]) -> (f64, f64, usize) {
+    let (mut mean, mut cos2, mut n) = (0.0, 0.0, 0usize);
+    for (p, &x) in d.points.iter().zip(m11_over_m00) {
+        if p.row.theta_i < 0.01 && p.row.theta_s >= 20.0 {
+            mean += x;
+            cos2 += 2.0 * x * (2.0 * p.row.phi_s.to_radians()).cos();
+            n += 1;
+        }
+    }
+    (mean / n as f64, cos2 / n as f64, n)
+}
+
+#[test]
+fn ptfe_normal_incidence_data_do_not_turn_with_azimuth_as_the_sp_basis_requires() {
+    // At θi = 0.001° THEORY's incident basis is fixed (ŝ = −ŷ) while the scattered one
+    // turns with φs, so an azimuthally isotropic sample has m11 ∝ cos 2φs. The fitted
+    // model shows exactly that; the data instead have m11 of one sign at every azimuth,
+    // as in a basis referred to the plane of scattering.
+    let d = data();
+    let measured: Vec<f64> = d
+        .points
+        .iter()
+        .map(|p| {
+            let (m, _) = mueller(p);
+            m[5] / m[0]
+        })
+        .collect();
+    let text = std::fs::read_to_string(example("facet-diffuse-fitted.toml")).unwrap();
+    let model = parse_model(&text, "facet-diffuse-fitted.toml").unwrap();
+    let geometries: Vec<Geometry> = d.points.iter().map(|p| p.row.geometry).collect();
+    let predicted: Vec<f64> = model
+        .estimate_many(&geometries)
+        .iter()
+        .map(|e| e.value[(1, 1)] / e.value[(0, 0)])
+        .collect();
+    let (data_mean, data_cos2, n) = normal_incidence_m11_moments(&d, &measured);
+    let (model_mean, model_cos2, _) = normal_incidence_m11_moments(&d, &predicted);
+    println!("normal incidence, {n} points: data <m11/m00> = {data_mean:.4}, cos 2φ coefficient {data_cos2:.4}; model {model_mean:.4}, {model_cos2:.4}");
+    // Noise of a mean of n values of 1 %: 0.01/√n ≈ 0.0007 for n ≈ 200.
+    let se = 0.01 / (n as f64).sqrt();
+    assert!(n > 150);
+    assert!(model_mean.abs() < 0.1 * model_cos2.abs(), "model");
+    assert!(data_mean > 20.0 * se, "data mean {data_mean}");
+    assert!(data_cos2.abs() < 0.5 * data_mean, "data cos 2φ {data_cos2}");
+}
+
+#[test]
+fn quick_fit_of_facet_diffuse_to_ptfe_reproduces_the_committed_values() {
+    let start = std::fs::read_to_string(example("facet-diffuse.toml")).unwrap();
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(example("facet-diffuse-report.json")).unwrap(),
+    )
+    .unwrap();
+    let specs: Vec<FreeSpec> = ["n", "slopes.rms", "component[1].reflectance"]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let d = data();
+    let problem = ScanFit::new(&start, "facet-diffuse.toml", &d, &specs).unwrap();
+    let r = fit(&problem, &LevenbergMarquardt::new(), |_| {}).unwrap();
+    let committed = report["parameters"].as_array().unwrap();
+    assert_eq!(committed.len(), 3);
+    for (p, c) in r.parameters.iter().zip(committed) {
+        assert_eq!(p.path, c["path"].as_str().unwrap());
+        let (value, stderr) = (c["value"].as_f64().unwrap(), c["stderr"].as_f64().unwrap());
+        assert!(
+            (p.value - value).abs() < 0.01 * stderr,
+            "{}: {} vs committed {value} ± {stderr}",
+            p.path,
+            p.value
+        );
+        assert!((p.stderr.unwrap() / stderr - 1.0).abs() < 1e-3, "{}", p.path);
+    }
+    let chi2 = report["chi2"].as_f64().unwrap();
+    assert!((r.chi2 / chi2 - 1.0).abs() < 1e-6, "{} vs {chi2}", r.chi2);
+    assert_eq!(r.dof, report["dof"].as_u64().unwrap() as usize);
+    // The fitted model file is the one committed.
+    let fitted = problem.fitted_text(&r.values()).unwrap();
+    let committed_fitted =
+        std::fs::read_to_string(example("facet-diffuse-fitted.toml")).unwrap();
+    let model_a = parse_model(&fitted, "a").unwrap();
+    let model_b = parse_model(&committed_fitted, "b").unwrap();
+    let g = Geometry::from_degrees(60.0, 30.0, 40.0).unwrap();
+    let (a, b) = (model_a.mueller(&g), model_b.mueller(&g));
+    assert!((a - b).abs().max() < 1e-6 * a[(0, 0)]);
+}
