@@ -1255,7 +1255,10 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
     let filters = a
         .filters
         .iter()
-        .map(|f| f.parse::<RowFilter>().map_err(|e| anyhow::anyhow!("--where {e}")))
+        .map(|f| {
+            f.parse::<RowFilter>()
+                .map_err(|e| anyhow::anyhow!("--where {e}"))
+        })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let rows = plan_geometries(Some(&a.incidence), Some(&a.scan), "0", None)?;
     let theta_i = rows[0].theta_i;

@@ -598,4 +598,60 @@ mod tests {
             assert!(e.contains(needle) && e.starts_with("bad.csv"), "{e}");
         }
     }
+
+    #[test]
+    fn row_filters_keep_only_the_rows_with_the_selected_value() {
+        let text = "wavelength,theta_i,theta_s,phi_s,brdf\n0.633,60,30,0,0.1\n0.532,60,30,0,0.2\n0.6330,60,40,0,0.3\n";
+        let f: RowFilter = "wavelength=0.633".parse().unwrap();
+        let d = parse_measured_where(text, "w.csv", Polarization::Plus45, &[f]).unwrap();
+        let values: Vec<f64> = d.points.iter().map(|p| p.observations[0].value).collect();
+        assert_eq!(values, vec![0.1, 0.3]);
+        let all = parse_measured_where(text, "w.csv", Polarization::Plus45, &[]).unwrap();
+        assert_eq!(all.points.len(), 3);
+    }
+
+    #[test]
+    fn row_filters_that_select_nothing_say_what_the_file_holds() {
+        let text = "wavelength,theta_i,theta_s,phi_s,brdf\n0.633,60,30,0,0.1\n0.532,60,30,0,0.2\n";
+        let none = parse_measured_where(
+            text,
+            "w.csv",
+            Polarization::Plus45,
+            &["wavelength=0.5".parse().unwrap()],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            none.contains("w.csv") && none.contains("0.633, 0.532"),
+            "{none}"
+        );
+        let missing = parse_measured_where(
+            text,
+            "w.csv",
+            Polarization::Plus45,
+            &["lambda=0.5".parse().unwrap()],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            missing.contains("no column 'lambda'") && missing.contains("wavelength,theta_i"),
+            "{missing}"
+        );
+        let bad = "wavelength,theta_i,theta_s,phi_s,brdf\nred,60,30,0,0.1\n";
+        let cell = parse_measured_where(
+            bad,
+            "w.csv",
+            Polarization::Plus45,
+            &["wavelength=1".parse().unwrap()],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            cell.contains("line 2") && cell.contains("'wavelength'"),
+            "{cell}"
+        );
+        for wrong in ["wavelength", "=0.6", "wavelength=red", "wavelength=inf"] {
+            assert!(wrong.parse::<RowFilter>().is_err(), "{wrong}");
+        }
+    }
 }

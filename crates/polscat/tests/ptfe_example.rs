@@ -239,15 +239,18 @@ fn quick_fit_of_facet_diffuse_to_ptfe_reproduces_the_committed_values() {
             p.path,
             p.value
         );
-        assert!((p.stderr.unwrap() / stderr - 1.0).abs() < 1e-3, "{}", p.path);
+        assert!(
+            (p.stderr.unwrap() / stderr - 1.0).abs() < 1e-3,
+            "{}",
+            p.path
+        );
     }
     let chi2 = report["chi2"].as_f64().unwrap();
     assert!((r.chi2 / chi2 - 1.0).abs() < 1e-6, "{} vs {chi2}", r.chi2);
     assert_eq!(r.dof, report["dof"].as_u64().unwrap() as usize);
     // The fitted model file is the one committed.
     let fitted = problem.fitted_text(&r.values()).unwrap();
-    let committed_fitted =
-        std::fs::read_to_string(example("facet-diffuse-fitted.toml")).unwrap();
+    let committed_fitted = std::fs::read_to_string(example("facet-diffuse-fitted.toml")).unwrap();
     let model_a = parse_model(&fitted, "a").unwrap();
     let model_b = parse_model(&committed_fitted, "b").unwrap();
     let g = Geometry::from_degrees(60.0, 30.0, 40.0).unwrap();

@@ -568,7 +568,13 @@ impl FitReport {
 }
 
 /// The smallest relative difference step of the Jacobian for Monte Carlo models.
-pub const MONTE_CARLO_DIFFERENCE_STEP: f64 = 1e-5;
+///
+/// Even with common random numbers, χ² of a Monte Carlo model has small ripples in the
+/// slope width (the facet sampler's accept/reject decisions change discretely with it:
+/// tens in χ² over 1e-4 in rms for the sintered-PTFE example). A step of 1e-5 measured
+/// the ripples' slopes and stopped the solver inside one (README, "A real measurement");
+/// 1e-3 spans them.
+pub const MONTE_CARLO_DIFFERENCE_STEP: f64 = 1e-3;
 
 /// Runs `solver` on `problem` and computes the report. `observe` sees each iteration.
 ///
@@ -582,9 +588,10 @@ pub fn fit(
 ) -> Result<FitReport, FitError> {
     let lower: Vec<f64> = problem.params.iter().map(|p| p.lower).collect();
     let upper: Vec<f64> = problem.params.iter().map(|p| p.upper).collect();
-    // With fixed random numbers a Monte Carlo estimate is smooth in the parameters, but a
-    // sample may still cross a discrete boundary (total internal reflection, the horizon)
-    // under a tiny change; a difference step of 1e-5 averages over such kinks.
+    // With fixed random numbers a Monte Carlo estimate is nearly smooth in the parameters,
+    // but a sample may still cross a discrete boundary (total internal reflection, the
+    // horizon, an accept/reject test of the facet sampler) under a small change; a
+    // difference step of MONTE_CARLO_DIFFERENCE_STEP averages over such kinks.
     let solver = if problem.is_monte_carlo()? {
         solver
             .clone()
@@ -672,7 +679,7 @@ pub fn fit(
         }
     }
     if monte_carlo {
-        notes.push("the model has Monte Carlo components: their seeds were held fixed during the fit (common random numbers), so χ² is smooth in the parameters; 'stderr' does not include the Monte Carlo error of the one realization, which 'stderr_monte_carlo' gives (add in quadrature)".into());
+        notes.push("the model has Monte Carlo components: their seeds were held fixed during the fit (common random numbers), so χ² is nearly smooth in the parameters (small ripples in slopes.rms remain: try more than one start); 'stderr' does not include the Monte Carlo error of the one realization, which 'stderr_monte_carlo' gives (add in quadrature)".into());
     }
     let kf = n as f64;
     let nf = problem.residual_count as f64;
