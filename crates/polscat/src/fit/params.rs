@@ -495,10 +495,8 @@ reflectance = 0.05
         let p =
             free("component[1].g component[2].weight component[2].reflectance=0.01:0.5").unwrap();
         assert!(p[0].lower > -1.0 && p[0].lower < -0.999_999 && p[0].upper < 1.0);
-        assert_eq!(
-            (p[1].lower, p[1].upper, p[1].start),
-            (0.0, f64::INFINITY, 1.0)
-        );
+        // A weight's valid range is 0 ≤ weight ≤ 1e6 (config.rs, MULTIPLIER).
+        assert_eq!((p[1].lower, p[1].upper, p[1].start), (0.0, 1e6, 1.0));
         assert_eq!((p[2].lower, p[2].upper), (0.01, 0.5));
     }
 
