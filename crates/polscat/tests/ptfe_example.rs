@@ -257,3 +257,38 @@ fn quick_fit_of_facet_diffuse_to_ptfe_reproduces_the_committed_values() {
     let (a, b) = (model_a.mueller(&g), model_b.mueller(&g));
     assert!((a - b).abs().max() < 1e-6 * a[(0, 0)]);
 }
+
+#[test]
+fn monte_carlo_fit_steps_over_ripples_that_stop_a_tiny_jacobian_step() {
+    // χ² of a Monte Carlo model with its seed held has small ripples (the facet sampler's
+    // accept/reject decisions change discretely with the parameters); a Jacobian step of
+    // 1e-5 (relative) follows them and stops in one. The step that `fit` uses for Monte
+    // Carlo models, MONTE_CARLO_DIFFERENCE_STEP, must reach lower. (Deterministic: the
+    // seed is the model file's. θi = 60° and 75°, 609 rows, 500 pairs: χ² 160 938 with
+    // the tiny step, 160 887 with the one used.)
+    use polscat::fit::MONTE_CARLO_DIFFERENCE_STEP;
+    let mut d = data();
+    d.points.retain(|p| p.row.theta_i >= 60.0);
+    let start = std::fs::read_to_string(example("facet-rough-subsurface.toml"))
+        .unwrap()
+        .replace("n = 1.35", "n = 1.16");
+    let specs: Vec<FreeSpec> = ["slopes.rms", "g", "reflectance"]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let problem = ScanFit::new(&start, "facet-rough-subsurface.toml", &d, &specs).unwrap();
+    let (lower, upper) = ([0.05, -0.99, 0.0], [2.0, 0.99, 1.0]);
+    let chi2 = |step: f64| {
+        let m = LevenbergMarquardt::new()
+            .with_difference_step(step)
+            .minimize(&problem, &problem.start(), &lower, &upper, |_| {})
+            .unwrap();
+        println!(
+            "step {step:e}: χ² = {:.3} at {:?} after {} iterations",
+            m.chi2, m.x, m.iterations
+        );
+        m.chi2
+    };
+    let (tiny, used) = (chi2(1e-5), chi2(MONTE_CARLO_DIFFERENCE_STEP));
+    assert!(used < tiny - 10.0, "{used} vs {tiny}");
+}
