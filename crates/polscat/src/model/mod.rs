@@ -12,7 +12,7 @@ mod subsurface;
 
 pub use facet::Facet;
 pub use maxwell_beard::MaxwellBeard;
-pub use rough_subsurface::{IncidentSide, RoughSubsurface, MAX_SAMPLES};
+pub use rough_subsurface::{IncidentSide, RoughSubsurface, Sampling, MAX_SAMPLES};
 pub use subsurface::{Diffuse, SingleScatter};
 
 use crate::geometry::{Geometry, Mode};

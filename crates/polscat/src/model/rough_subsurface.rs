@@ -46,7 +46,7 @@ use super::Estimate;
 use crate::geometry::{Geometry, Mode};
 use crate::phase::{PhaseFunction, PhaseKind};
 use crate::polar::{internal_diffuse_reflectance, Complex, Mueller, SpBasis, Stokes, Vec3};
-use crate::slope::{normal_of_tilt, SlopeDistribution, VisibleSlopes};
+use crate::slope::{normal_of_tilt, SlopeDistribution, SmoothVisibleSlopes, VisibleSlopes};
 use nalgebra::Matrix4;
 use rand::Rng;
 use rand_pcg::Pcg64;
@@ -57,7 +57,7 @@ use std::f64::consts::PI;
 pub const MAX_SAMPLES: usize = 2_000_000;
 
 /// The number of randomized replicates of the quasi-Monte Carlo estimate.
-const REPLICATES: usize = 32;
+const REPLICATES: usize = 16;
 
 /// Steps of the Kronecker sequence in 10 dimensions, `1/φ^k` (`φ` the positive root of
 /// `x¹¹ = x + 1`, the generalized golden ratio of dimension 10): dimensions 0–4 drive the
@@ -91,6 +91,108 @@ const fn kronecker_steps() -> [f64; 10] {
     steps
 }
 
+/// Direction numbers of the first four dimensions of Sobol's sequence, 32 bits: dimension
+/// 0 is van der Corput's; 1–3 follow the primitive polynomials `x + 1`, `x² + x + 1`,
+/// `x³ + x + 1` with initial numbers `m = (1)`, `(1, 3)`, `(1, 3, 1)` (Joe and Kuo's table).
+const SOBOL: [[u32; 32]; 4] = sobol_directions();
+
+const fn sobol_directions() -> [[u32; 32]; 4] {
+    // (degree s, coefficient bits a₁…a_{s−1} as an integer, initial m₁…m_s)
+    let polys: [(usize, u32, [u32; 3]); 3] = [(1, 0, [1, 0, 0]), (2, 1, [1, 3, 0]), (3, 1, [1, 3, 1])];
+    let mut v = [[0u32; 32]; 4];
+    let mut k = 0;
+    while k < 32 {
+        v[0][k] = 1 << (31 - k);
+        k += 1;
+    }
+    let mut d = 0;
+    while d < 3 {
+        let (deg, a, init) = polys[d];
+        let mut m = [0u32; 32];
+        let mut k = 0;
+        while k < 32 {
+            if k < deg {
+                m[k] = init[k];
+            } else {
+                // m_k = 2a₁m_{k−1} ⊕ 4a₂m_{k−2} ⊕ … ⊕ 2^s m_{k−s} ⊕ m_{k−s}
+                let mut x = m[k - deg] ^ (m[k - deg] << deg);
+                let mut i = 1;
+                while i < deg {
+                    if (a >> (deg - 1 - i)) & 1 == 1 {
+                        x ^= m[k - i] << i;
+                    }
+                    i += 1;
+                }
+                m[k] = x;
+            }
+            v[d + 1][k] = m[k] << (31 - k);
+            k += 1;
+        }
+        d += 1;
+    }
+    v
+}
+
+/// Point `index` of dimension `dim < 4` of Sobol's sequence, as a 32-bit fraction.
+#[inline]
+fn sobol_bits(index: u32, dim: usize) -> u32 {
+    let mut x = 0;
+    let mut i = index;
+    let mut k = 0;
+    while i != 0 {
+        if i & 1 == 1 {
+            x ^= SOBOL[dim][k];
+        }
+        i >>= 1;
+        k += 1;
+    }
+    x
+}
+
+/// A nested uniform (Owen) scramble, keyed by `seed`, of a 32-bit fraction given with its
+/// bits reversed (`x.reverse_bits()`): each output bit depends only on the input bits above
+/// it, through a hash (Laine and Karras's construction with Burley's constants), so that
+/// the scrambled points of a net are again a net, each point uniformly distributed. The
+/// result is a uniform in `[0, 1)` whose bits below the 32nd are filled from a hash of the
+/// scrambled ones (the deeper levels of the scramble).
+#[inline]
+fn owen_uniform(reversed: u32, seed: u32) -> f64 {
+    let mut x = reversed;
+    x ^= x.wrapping_mul(0x3d20_adea);
+    x = x.wrapping_add(seed);
+    x = x.wrapping_mul((seed >> 16) | 1);
+    x ^= x.wrapping_mul(0x0552_6c56);
+    x ^= x.wrapping_mul(0x53a2_2864);
+    let hi = x.reverse_bits();
+    let lo = (x ^ seed).wrapping_mul(0x9e37_79b9).wrapping_add(0x7f4a_7c15).wrapping_mul(0x85eb_ca6b) >> 11;
+    (hi as f64 + lo as f64 * (1.0 / (1u64 << 21) as f64)) * (1.0 / 4_294_967_296.0)
+}
+
+/// The randomization of one side's points (see [`RoughSubsurface::draw`]).
+enum Drawer {
+    Independent,
+    Kronecker(Vec<[f64; 5]>),
+    Sobol {
+        smooth: SmoothVisibleSlopes,
+        /// The replicates' Owen scrambles of the side's two dimensions.
+        seeds: Vec<[u32; 2]>,
+        /// The bit-reversed Sobol points of the side's two dimensions, by point index.
+        points: Vec<[u32; 2]>,
+    },
+}
+
+/// How the facets of the pairs are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sampling {
+    /// Independent pairs, each facet exact by rejection (THEORY.md Sec. 9 as written).
+    Independent,
+    /// First proposals of the rejection sampler from a randomly shifted Kronecker sequence.
+    Kronecker,
+    /// Owen-scrambled Sobol points through the smooth weighted map of
+    /// [`crate::slope::SmoothVisibleSlopes`].
+    Sobol,
+}
+
 /// Single and totally diffuse volume scattering beneath a rough binder surface, by Monte
 /// Carlo over the facets the light crosses (THEORY.md Sec. 9, without the direct facet
 /// reflection, which is [`super::Facet`]).
@@ -103,8 +205,8 @@ pub struct RoughSubsurface {
     reflectance: f64,
     samples: usize,
     seed: u64,
-    /// Whether first proposals come from randomized quasi-random points.
-    qmc: bool,
+    /// How the facets are drawn.
+    sampling: Sampling,
     /// `ρ/(π(1 − ρR) n²)`, with `R` of THEORY.md Sec. 5.
     diffuse_factor: f64,
     /// `ω/n²`.
@@ -175,6 +277,8 @@ struct Crossing {
     jones: RealJones,
     /// `|k·ẑ|`, the depth cosine `c₁` or `c₂`.
     cos_z: f64,
+    /// The importance weight of the facet (1 unless drawn by the weighted smooth map).
+    weight: f64,
     /// The first row (incident side) or column (exit side) of `M(J)`, entries 0–2 (the
     /// fourth is zero): how a depolarizing interior couples to the crossing.
     intensity: [f64; 3],
@@ -304,7 +408,7 @@ impl RoughSubsurface {
             reflectance,
             samples: samples.clamp(1, MAX_SAMPLES),
             seed,
-            qmc: true,
+            sampling: Sampling::Sobol,
             diffuse_factor: reflectance / (PI * (1.0 - reflectance * r) * n * n),
             single_factor: albedo / (n * n),
         }
@@ -341,8 +445,17 @@ impl RoughSubsurface {
     /// The same model with independent pairs (`qmc = false`) or randomized quasi-random
     /// first proposals (`qmc = true`, the default).
     pub fn with_qmc(&self, qmc: bool) -> Self {
+        self.with_sampling(if qmc {
+            Sampling::Sobol
+        } else {
+            Sampling::Independent
+        })
+    }
+
+    /// The same model with another way of drawing the facets.
+    pub fn with_sampling(&self, sampling: Sampling) -> Self {
         RoughSubsurface {
-            qmc,
+            sampling,
             ..self.clone()
         }
     }
@@ -367,11 +480,14 @@ impl RoughSubsurface {
         let b_i = SpBasis::of(&k_i);
         let visible = VisibleSlopes::incident(self.slopes, &k_i);
         let mut rng = stream(&[self.seed, 0x01c1_de47, theta_i.to_bits()]);
-        let shifts = self.shifts(&[self.seed, 0x5f1f7, theta_i.to_bits()], 0);
+        let drawer = self.drawer(&visible, &[self.seed, 0x5f1f7, theta_i.to_bits()], 0);
         let n = self.n;
         let crossings = (0..self.samples)
             .map(|index| {
-                let tilt = self.draw(&visible, &shifts, index, 0, &mut rng);
+                let (tilt, weight) = self.draw(&visible, &drawer, index, 0, &mut rng);
+                if weight == 0.0 {
+                    return None;
+                }
                 let normal = normal_of_tilt(tilt);
                 let cos_i = (-k_i.dot(&normal)).clamp(0.0, 1.0);
                 let (k_t, cos_t) = refract(&k_i, &normal, cos_i, n);
@@ -401,6 +517,7 @@ impl RoughSubsurface {
                     basis: b_t,
                     jones,
                     cos_z: -k_t.z,
+                    weight,
                     intensity,
                 })
             })
@@ -412,7 +529,16 @@ impl RoughSubsurface {
     /// internal direction it refracts into `k_s`, and the transmittance binder → air
     /// (THEORY.md Sec. 9, step 3); `None` when that internal direction points down.
     #[inline]
-    fn exit_crossing(&self, tilt: [f64; 2], k_s: &Vec3, b_s: &SpBasis) -> Option<Crossing> {
+    fn exit_crossing(
+        &self,
+        tilt: [f64; 2],
+        weight: f64,
+        k_s: &Vec3,
+        b_s: &SpBasis,
+    ) -> Option<Crossing> {
+        if weight == 0.0 {
+            return None;
+        }
         let n = self.n;
         let normal = normal_of_tilt(tilt);
         let cos_a = k_s.dot(&normal).clamp(0.0, 1.0);
@@ -447,6 +573,7 @@ impl RoughSubsurface {
             basis: b_in,
             jones,
             cos_z: k_in.z,
+            weight,
             intensity,
         })
     }
@@ -522,14 +649,20 @@ impl RoughSubsurface {
             g.phi_s.to_bits(),
         ];
         let mut rng = stream(&key);
-        let shifts = self.shifts(&key, 5);
+        let drawer = self.drawer(&visible, &key, 1);
         for (index, inc) in side.crossings.iter().enumerate() {
             // Every pair draws its exit facet, so the streams do not depend on which
             // incident rays were lost.
-            let tilt = self.draw(&visible, &shifts, index, 5, &mut rng);
-            let out = self.exit_crossing(tilt, &k_s, &b_s);
+            let (tilt, weight) = self.draw(&visible, &drawer, index, 1, &mut rng);
+            let out = self.exit_crossing(tilt, weight, &k_s, &b_s);
             if let (Some(inc), Some(out)) = (inc, out) {
                 let mut block = self.pair(inc, &out);
+                if self.sampling == Sampling::Sobol {
+                    let w = inc.weight * out.weight;
+                    for x in &mut block {
+                        *x *= w;
+                    }
+                }
                 if in_plane {
                     // The mirror image y → −y of a pair is as likely as the pair, and its
                     // Mueller matrix is S M S, S = diag(1, 1, −1, −1); averaging the two
@@ -557,49 +690,89 @@ impl RoughSubsurface {
     /// Whether the quasi-random sampling is in effect: asked for, and with at least four
     /// pairs per replicate (below that, independent pairs, whose error needs no replicates).
     pub fn uses_qmc(&self) -> bool {
-        self.qmc && self.samples >= 4 * REPLICATES
+        self.sampling != Sampling::Independent && self.samples >= 4 * REPLICATES
     }
 
-    /// The random shifts of each replicate for one side (dimensions `dim0..dim0+5` of the
-    /// point set).
-    fn shifts(&self, key: &[u64], dim0: usize) -> Vec<[f64; 5]> {
+    /// The per-replicate randomization of the quasi-random points of one side (`side` 0:
+    /// incident, 1: exit), from the side's key.
+    fn drawer(&self, visible: &VisibleSlopes, key: &[u64], side: usize) -> Drawer {
+        if !self.uses_qmc() {
+            return Drawer::Independent;
+        }
         let mut words = key.to_vec();
-        words.push(0x5a1f + dim0 as u64);
-        let mut rng = stream(&words);
-        (0..self.replicates())
-            .map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen(), rng.gen()])
-            .collect()
+        match self.sampling {
+            Sampling::Independent => Drawer::Independent,
+            Sampling::Kronecker => {
+                words.push(0x5a1f + 5 * side as u64);
+                let mut rng = stream(&words);
+                Drawer::Kronecker(
+                    (0..REPLICATES)
+                        .map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen(), rng.gen()])
+                        .collect(),
+                )
+            }
+            Sampling::Sobol => {
+                words.push(0x50b0_1000 + side as u64);
+                let mut rng = stream(&words);
+                let dim0 = 2 * side;
+                Drawer::Sobol {
+                    smooth: SmoothVisibleSlopes::new(*visible),
+                    seeds: (0..REPLICATES).map(|_| [rng.gen(), rng.gen()]).collect(),
+                    points: (0..self.samples.div_ceil(REPLICATES) as u32)
+                        .map(|q| {
+                            [
+                                sobol_bits(q, dim0).reverse_bits(),
+                                sobol_bits(q, dim0 + 1).reverse_bits(),
+                            ]
+                        })
+                        .collect(),
+                }
+            }
+        }
     }
 
-    /// The facet of pair `index` for one side: the first proposal and its acceptance test
-    /// take their five uniforms from the replicate's randomly shifted Kronecker point
-    /// (dimensions `dim0..dim0+5`), retries from the side's stream.
+    /// The facet of pair `index` for one side (`side` 0: incident, 1: exit) and its
+    /// importance weight. Independent: exact rejection sampling from the side's stream.
+    /// Kronecker: the first proposal and its acceptance test take their five uniforms from
+    /// the replicate's randomly shifted Kronecker point, retries from the stream. Sobol:
+    /// point `index / R` of dimensions `2·side`, `2·side + 1` under the replicate's Owen
+    /// scrambles, through the smooth weighted map.
     #[inline]
     fn draw(
         &self,
         visible: &VisibleSlopes,
-        shifts: &[[f64; 5]],
+        drawer: &Drawer,
         index: usize,
-        dim0: usize,
+        side: usize,
         rng: &mut Pcg64,
-    ) -> [f64; 2] {
-        if !self.uses_qmc() {
-            return visible.sample(|| rng.gen::<f64>());
+    ) -> ([f64; 2], f64) {
+        match drawer {
+            Drawer::Independent => (visible.sample(|| rng.gen::<f64>()), 1.0),
+            Drawer::Kronecker(shifts) => {
+                let (rep, q) = (index % REPLICATES, (index / REPLICATES + 1) as f64);
+                let mut point = [0.0; 5];
+                for (k, x) in point.iter_mut().enumerate() {
+                    let v = shifts[rep][k] + q * KRONECKER[5 * side + k];
+                    // v ≥ 0 and far below 2⁵³: truncation is the floor, and a hardware
+                    // conversion (`f64::floor` is a library call on baseline x86_64).
+                    *x = v - (v as u64) as f64;
+                }
+                let first = visible.propose([point[0], point[1], point[2], point[3]]);
+                if first.accept >= 1.0 || point[4] < first.accept {
+                    return (first.tilt, 1.0);
+                }
+                (visible.sample(|| rng.gen::<f64>()), 1.0)
+            }
+            Drawer::Sobol {
+                smooth,
+                seeds,
+                points,
+            } => {
+                let (rep, q) = (index % REPLICATES, index / REPLICATES);
+                let (p, seed) = (points[q], seeds[rep]);
+                smooth.sample([owen_uniform(p[0], seed[0]), owen_uniform(p[1], seed[1])])
+            }
         }
-        let r = shifts.len();
-        let (rep, q) = (index % r, (index / r + 1) as f64);
-        let mut point = [0.0; 5];
-        for (k, x) in point.iter_mut().enumerate() {
-            let v = shifts[rep][k] + q * KRONECKER[dim0 + k];
-            // v ≥ 0 and far below 2⁵³: truncation is the floor, and a hardware conversion
-            // (`f64::floor` is a library call on baseline x86_64).
-            *x = v - (v as u64) as f64;
-        }
-        let first = visible.propose([point[0], point[1], point[2], point[3]]);
-        if first.accept >= 1.0 || point[4] < first.accept {
-            return first.tilt;
-        }
-        visible.sample(|| rng.gen::<f64>())
     }
 
     /// The estimate at one geometry using a precomputed incident side for `g.theta_i`
@@ -785,7 +958,7 @@ mod tests {
         let mut checked = 0;
         for inc in side.crossings.iter().flatten().take(50) {
             let tilt = visible.sample(|| rng.gen::<f64>());
-            let Some(out) = model.exit_crossing(tilt, &k_s, &b_s) else {
+            let Some(out) = model.exit_crossing(tilt, 1.0, &k_s, &b_s) else {
                 continue;
             };
             let t1 = mueller_of_jones(&to_jones(&inc.jones));

@@ -103,14 +103,15 @@ pub fn internal_diffuse_reflectance(n: f64) -> f64 {
 /// nodes each, nodes found by Newton iteration on the Legendre recurrence.
 pub(crate) fn gauss_legendre(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     const N: usize = 48;
-    let (nodes, weights) = legendre_nodes(N);
+    static NODES: std::sync::OnceLock<(Vec<f64>, Vec<f64>)> = std::sync::OnceLock::new();
+    let (nodes, weights) = NODES.get_or_init(|| legendre_nodes(N));
     let mut total = 0.0;
     let panels = 2;
     let h = (b - a) / panels as f64;
     for p in 0..panels {
         let lo = a + h * p as f64;
         let mid = lo + 0.5 * h;
-        for (x, w) in nodes.iter().zip(&weights) {
+        for (x, w) in nodes.iter().zip(weights) {
             total += w * f(mid + 0.5 * h * x);
         }
     }

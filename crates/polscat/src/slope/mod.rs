@@ -6,7 +6,7 @@
 
 mod visible;
 
-pub use visible::{normal_of_tilt, Proposal, VisibleSlopes};
+pub use visible::{normal_of_tilt, Proposal, SmoothVisibleSlopes, VisibleSlopes};
 
 use std::f64::consts::PI;
 use std::fmt;

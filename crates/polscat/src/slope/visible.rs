@@ -185,44 +185,284 @@ impl VisibleSlopes {
     }
 }
 
+/// Cells of the tabulated radial law of [`SmoothVisibleSlopes`].
+const RADIAL_CELLS: usize = 512;
+
+/// A smooth, rejection-free map from two uniforms to facets seen by one ray, for
+/// quasi-random points (THEORY.md Sec. 9 step 1), with the importance weight that makes it
+/// exact.
+///
+/// In polar form `t = ζ (cos α â + sin α ê)` the projected-area density `w` (module docs)
+/// factors into a radial law and an azimuth law given the radius:
+///
+/// ```text
+/// w(ζ, α) ζ = f(ζ)/Z · (μ + σζ cos α)₊ / (2(μ α₀ + σζ sin α₀)),
+/// f(ζ) = 2 ζ P(ζ) (μ α₀ + σζ sin α₀),   α₀ = π if σζ ≤ μ, else acos(−μ/(σζ)).
+/// ```
+///
+/// The azimuth is drawn exactly, by inverting its closed-form distribution function
+/// `μ(α + α₀) + σζ(sin α + sin α₀)` (safeguarded Newton). The radius is drawn from the
+/// piecewise-linear interpolant `f̃` of `f` on 512 equal cells out to where `f` is below
+/// 1e-15 of its mass (the quadratic distribution function of each cell inverted in closed
+/// form), and the facet carries the weight `f(ζ) T/(Z f̃(ζ))` (`T = ∫ f̃`), within ~1e-4 of 1:
+/// `E[weight · g(t)] = E_w[g]` exactly for every `g`. Both maps are monotone and smooth
+/// in their uniform, so an integrand smooth in the facet stays smooth in the uniforms.
+#[derive(Clone, Debug)]
+pub struct SmoothVisibleSlopes {
+    visible: VisibleSlopes,
+    /// Cell width in `ζ`.
+    h: f64,
+    /// `f` at the cell edges.
+    f: Vec<f64>,
+    /// `∫₀^{ζ_j} f̃`, normalized so that the last entry is 1.
+    cdf: Vec<f64>,
+    /// `T/Z`: the interpolant's mass over the exact normalization.
+    mass_ratio: f64,
+    /// `T`.
+    mass: f64,
+}
+
+impl SmoothVisibleSlopes {
+    /// Tabulates the radial law of the facets seen by `visible`'s ray.
+    pub fn new(visible: VisibleSlopes) -> Self {
+        let s = visible.slopes.rms();
+        // Beyond these radii f (∝ ζ² P(ζ) at most) holds less than 1e-15 of its mass.
+        let zeta_max = match visible.slopes.family() {
+            SlopeFamily::Gaussian => 6.5 * s,
+            SlopeFamily::Exponential => 48.0 * s / SQRT6,
+        };
+        let h = zeta_max / RADIAL_CELLS as f64;
+        let f: Vec<f64> = (0..=RADIAL_CELLS)
+            .map(|j| visible.radial(j as f64 * h))
+            .collect();
+        let mut cdf = Vec::with_capacity(RADIAL_CELLS + 1);
+        let mut acc = 0.0;
+        cdf.push(0.0);
+        for j in 0..RADIAL_CELLS {
+            acc += 0.5 * h * (f[j] + f[j + 1]);
+            cdf.push(acc);
+        }
+        let total = acc;
+        for c in &mut cdf {
+            *c /= total;
+        }
+        SmoothVisibleSlopes {
+            visible,
+            h,
+            f,
+            cdf,
+            mass_ratio: total / visible.normalization(),
+            mass: total,
+        }
+    }
+
+    /// The density being sampled.
+    pub fn visible(&self) -> &VisibleSlopes {
+        &self.visible
+    }
+
+    /// The facet of the uniforms `u` (`u[0]` the radius, `u[1]` the azimuth, both in
+    /// `[0, 1)`) and its importance weight (type docs).
+    #[inline]
+    pub fn sample(&self, u: [f64; 2]) -> ([f64; 2], f64) {
+        // Radius: the cell holding u₀ by bisection, then the root of the cell's quadratic
+        // distribution function, f_j x + (f_{j+1} − f_j) x²/(2h) = r, in its stable form.
+        let j = (self.cdf.partition_point(|&c| c <= u[0]) - 1).min(RADIAL_CELLS - 1);
+        let r = (u[0] - self.cdf[j]) * self.mass;
+        let (f0, f1) = (self.f[j], self.f[j + 1]);
+        let slope = (f1 - f0) / self.h;
+        let disc = (f0 * f0 + 2.0 * slope * r).max(0.0);
+        let x = if f0 + disc.sqrt() > 0.0 {
+            (2.0 * r / (f0 + disc.sqrt())).clamp(0.0, self.h)
+        } else {
+            0.0
+        };
+        let zeta = j as f64 * self.h + x;
+        let interpolated = f0 + slope * x;
+        let arc = self.visible.arc(zeta);
+        let exact = 2.0 * zeta * self.visible.slopes.density(zeta) * arc.total;
+        let weight = if interpolated > 0.0 {
+            exact / interpolated * self.mass_ratio
+        } else {
+            0.0
+        };
+        let (_, cos_a, sin_a) = self.visible.azimuth(&arc, u[1]);
+        let (d, e) = (self.visible.dir, [-self.visible.dir[1], self.visible.dir[0]]);
+        (
+            [
+                zeta * (cos_a * d[0] + sin_a * e[0]),
+                zeta * (cos_a * d[1] + sin_a * e[1]),
+            ],
+            weight,
+        )
+    }
+}
+
+/// The azimuths `|α| ≤ α₀` (from `â`) at which facets of one slope `ζ` face the ray, where
+/// `μ + a cos α ≥ 0` (`a = σζ`), and `total = μ α₀ + a sin α₀`, half the integral of
+/// `μ + a cos α` over them.
+#[derive(Clone, Copy, Debug)]
+struct Arc {
+    mu: f64,
+    a: f64,
+    alpha0: f64,
+    sin0: f64,
+    total: f64,
+}
+
+impl VisibleSlopes {
+    /// The radial law `f(ζ) = ∫ P(ζ) (μ + σζ cos α)₊ ζ dα` of the facets seen (unnormalized;
+    /// its integral is [`VisibleSlopes::normalization`]).
+    #[inline]
+    fn radial(&self, zeta: f64) -> f64 {
+        2.0 * zeta * self.slopes.density(zeta) * self.arc(zeta).total
+    }
+
+    /// The facing arc of the facets of slope `ζ` (see [`Arc`]).
+    #[inline]
+    fn arc(&self, zeta: f64) -> Arc {
+        let (mu, a) = (self.mu, self.sigma * zeta);
+        if a <= mu {
+            Arc {
+                mu,
+                a,
+                alpha0: PI,
+                sin0: 0.0,
+                total: PI * mu,
+            }
+        } else {
+            let c = -mu / a;
+            let alpha0 = c.acos();
+            let sin0 = (1.0 - c * c).max(0.0).sqrt();
+            Arc {
+                mu,
+                a,
+                alpha0,
+                sin0,
+                total: mu * alpha0 + a * sin0,
+            }
+        }
+    }
+
+    /// The azimuth `α ∈ [−α₀, α₀]` (from `â`) of a facet on the arc of slope `ζ` with distribution
+    /// function `v`, for the law `∝ (μ + σζ cos α)₊`: the root of
+    /// `h(α) = μα + σζ sin α = (2v − 1)(μ α₀ + σζ sin α₀)`. `h` is odd and concave on
+    /// `[0, α₀]`, so Newton's method on `|α|` from a start left of the root climbs to it
+    /// without overshooting; the start is the better of the tangent at 0 and the quadratic
+    /// behaviour at the end `α₀` (where `h′` vanishes when the law is truncated).
+    /// Returns `(α, cos α, sin α)`.
+    #[inline]
+    fn azimuth(&self, arc: &Arc, v: f64) -> (f64, f64, f64) {
+        let Arc {
+            mu,
+            a,
+            alpha0,
+            sin0,
+            total,
+        } = *arc;
+        let signed = (2.0 * v - 1.0) * total;
+        let t = signed.abs();
+        let mut x = t / (mu + a);
+        if a * sin0 > 0.0 {
+            x = x.max(alpha0 - (2.0 * (total - t) / (a * sin0)).max(0.0).sqrt());
+        }
+        x = x.min(alpha0);
+        let (mut c, mut s) = unit_circle((x * (1.0 / TAU)).min(0.5));
+        for _ in 0..16 {
+            let g = mu * x + a * s - t;
+            let dg = mu + a * c;
+            if dg <= 0.0 {
+                break;
+            }
+            let next = (x - g / dg).clamp(0.0, alpha0);
+            let step = next - x;
+            x = next;
+            if step.abs() <= 1e-8 {
+                // Quadratic convergence: the root is now exact to ~1e-16; rotate (c, s)
+                // by the last step to first order (the second-order term is below 1e-16).
+                (c, s) = (c - s * step, s + c * step);
+                break;
+            }
+            (c, s) = unit_circle((x * (1.0 / TAU)).min(0.5));
+        }
+        (x.copysign(signed), c, s.copysign(signed))
+    }
+}
+
+/// `(cos, sin)` of the sector centres `2π(k + ½)/16`, from the four values in the first
+/// octant (`cos π/16`, `sin π/16`, `cos 3π/16`, `sin 3π/16`, correctly rounded) by symmetry.
+const SECTORS: [(f64, f64); 16] = {
+    let (c1, s1) = (0.980_785_280_403_230_4, 0.195_090_322_016_128_27);
+    let (c3, s3) = (0.831_469_612_302_545_2, 0.555_570_233_019_602_2);
+    [
+        (c1, s1),
+        (c3, s3),
+        (s3, c3),
+        (s1, c1),
+        (-s1, c1),
+        (-s3, c3),
+        (-c3, s3),
+        (-c1, s1),
+        (-c1, -s1),
+        (-c3, -s3),
+        (-s3, -c3),
+        (-s1, -c1),
+        (s1, -c1),
+        (s3, -c3),
+        (c3, -s3),
+        (c1, -s1),
+    ]
+};
+
 /// `(cos 2πu, sin 2πu)` for `u ∈ [0, 1)`, to within 1e-15, several times faster than
 /// `sin_cos`: the turn is split exactly into one of 16 sectors (a multiple of `1/16` is
 /// exact in binary) and a remainder `|x| ≤ π/16`, whose sine and cosine are Taylor series
-/// truncated where the next term is below 1e-18; the sector's rotation comes from a table.
+/// truncated where the next term is below 1e-18 (multiplying by the reciprocal factorial
+/// ratios, not dividing); the sector's rotation comes from a table.
 #[inline]
 pub fn unit_circle(u: f64) -> (f64, f64) {
-    use std::sync::OnceLock;
-    static SECTORS: OnceLock<[(f64, f64); 16]> = OnceLock::new();
-    let table = SECTORS.get_or_init(|| {
-        std::array::from_fn(|k| {
-            let (s, c) = (TAU * (k as f64 + 0.5) / 16.0).sin_cos();
-            (c, s)
-        })
-    });
     let scaled = u * 16.0;
     let k = (scaled as usize).min(15);
     let x = (TAU / 16.0) * (scaled - (k as f64 + 0.5));
     let x2 = x * x;
     // sin x = x(1 − x²/3! + x⁴/5! − … − x¹²/13!), cos x = 1 − x²/2! + … + x¹⁴/14!.
-    let sin_x = x
-        * (1.0
-            - x2 / 6.0
-                * (1.0
-                    - x2 / 20.0
-                        * (1.0
-                            - x2 / 42.0
-                                * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0 * (1.0 - x2 / 156.0))))));
-    let cos_x = 1.0
-        - x2 / 2.0
-            * (1.0
-                - x2 / 12.0
-                    * (1.0
-                        - x2 / 30.0
-                            * (1.0
-                                - x2 / 56.0
-                                    * (1.0
-                                        - x2 / 90.0 * (1.0 - x2 / 132.0 * (1.0 - x2 / 182.0))))));
-    let (c, s) = table[k];
+    const S: [f64; 6] = [
+        1.0 / 6.0,
+        1.0 / 20.0,
+        1.0 / 42.0,
+        1.0 / 72.0,
+        1.0 / 110.0,
+        1.0 / 156.0,
+    ];
+    const C: [f64; 7] = [
+        1.0 / 2.0,
+        1.0 / 12.0,
+        1.0 / 30.0,
+        1.0 / 56.0,
+        1.0 / 90.0,
+        1.0 / 132.0,
+        1.0 / 182.0,
+    ];
+    let mut sin_x = 1.0 - x2 * S[5];
+    let mut k_s = 4;
+    loop {
+        sin_x = 1.0 - x2 * S[k_s] * sin_x;
+        if k_s == 0 {
+            break;
+        }
+        k_s -= 1;
+    }
+    let sin_x = x * sin_x;
+    let mut cos_x = 1.0 - x2 * C[6];
+    let mut k_c = 5;
+    loop {
+        cos_x = 1.0 - x2 * C[k_c] * cos_x;
+        if k_c == 0 {
+            break;
+        }
+        k_c -= 1;
+    }
+    let (c, s) = SECTORS[k];
     (c * cos_x - s * sin_x, s * cos_x + c * sin_x)
 }
 
