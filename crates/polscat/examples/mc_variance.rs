@@ -17,7 +17,16 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(100);
-    let elements = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 2), (3, 3), (0, 2), (2, 1)];
+    let elements = [
+        (0, 0),
+        (0, 1),
+        (1, 0),
+        (1, 1),
+        (2, 2),
+        (3, 3),
+        (0, 2),
+        (2, 1),
+    ];
     let mut geometries: Vec<(f64, f64)> = (-80..=80).step_by(20).map(|t| (t as f64, 0.0)).collect();
     for ps in [90.0, 135.0] {
         for ts in [30.0, 60.0] {
@@ -63,8 +72,7 @@ fn main() {
                 ];
                 for &(r, c) in &elements {
                     let var = |v: &[polscat::Estimate]| {
-                        let mean =
-                            v.iter().map(|e| e.value[(r, c)]).sum::<f64>() / v.len() as f64;
+                        let mean = v.iter().map(|e| e.value[(r, c)]).sum::<f64>() / v.len() as f64;
                         v.iter()
                             .map(|e| (e.value[(r, c)] - mean).powi(2))
                             .sum::<f64>()
@@ -74,7 +82,10 @@ fn main() {
                     if v[0] == 0.0 {
                         continue;
                     }
-                    let se2 = runs[2].iter().map(|e| e.stderr[(r, c)].powi(2)).sum::<f64>()
+                    let se2 = runs[2]
+                        .iter()
+                        .map(|e| e.stderr[(r, c)].powi(2))
+                        .sum::<f64>()
                         / runs[2].len() as f64;
                     let ratio = [v[0] / v[1], v[0] / v[2]];
                     println!(
@@ -112,7 +123,9 @@ fn main() {
             .map(|&(ts, ps)| {
                 let g = Geometry::from_degrees(60.0, ts, ps).unwrap();
                 let m = base.with_samples(5000).with_sampling(Sampling::Independent);
-                (0..seeds).map(|s| m.with_seed(1000 + s).estimate(&g)).collect()
+                (0..seeds)
+                    .map(|s| m.with_seed(1000 + s).estimate(&g))
+                    .collect()
             })
             .collect();
         for samples in [500, 700, 1000, 1500] {
@@ -120,7 +133,9 @@ fn main() {
             for (&(ts, ps), refs) in geometries.iter().zip(&reference) {
                 let g = Geometry::from_degrees(60.0, ts, ps).unwrap();
                 let m = base.with_samples(samples).with_sampling(Sampling::Sobol);
-                let runs: Vec<_> = (0..seeds).map(|s| m.with_seed(5000 + s).estimate(&g)).collect();
+                let runs: Vec<_> = (0..seeds)
+                    .map(|s| m.with_seed(5000 + s).estimate(&g))
+                    .collect();
                 for &(r, c) in &elements {
                     let v0 = var(refs, r, c);
                     if v0 == 0.0 {

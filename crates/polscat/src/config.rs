@@ -288,7 +288,7 @@ pub const COMPONENTS: &[ComponentSpec] = &[
             p("reflectance", "reflectance rho of the multiply scattering bulk", "", ParamKind::Number(UNIT), Default::Required),
             p("samples", "facet-normal pairs per geometry", "", ParamKind::Integer(SAMPLE_COUNT), Default::Number(5000.0)),
             p("seed", "random seed; the same seed gives the same result on any number of threads", "", ParamKind::Integer(SEED), Default::Number(1.0)),
-            p("sampling", "\"quasi-random\": randomized quasi-Monte Carlo first proposals in 32 replicates, ~2.5x lower variance (from 128 samples on; fewer are independent pairs); \"independent\": independent pairs, as in the paper", "", ParamKind::Choice(&["quasi-random", "independent"]), Default::Name("quasi-random")),
+            p("sampling", "\"quasi-random\": Owen-scrambled Sobol points through a smooth weighted facet map, in 16 replicates, ~10-40x lower variance at 5000 samples (from 64 samples on; fewer are independent pairs); \"independent\": independent pairs, as in the paper", "", ParamKind::Choice(&["quasi-random", "independent"]), Default::Name("quasi-random")),
             WEIGHT,
         ],
     },

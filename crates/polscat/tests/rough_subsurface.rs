@@ -188,8 +188,9 @@ fn standard_error_falls_as_one_over_root_n() {
                 .sqrt()
         };
         let ratio = se(1000) / se(16_000);
-        // Independent pairs: exactly 1/√N. Quasi-random points may do better, never worse.
-        let (lo, hi) = if qmc { (3.4, 8.0) } else { (3.4, 4.7) };
+        // Independent pairs: exactly 1/√N. Scrambled Sobol points may do better (at best
+        // N^(−3/2) for a smooth integrand: a ratio of 64), never worse.
+        let (lo, hi) = if qmc { (3.4, 64.0) } else { (3.4, 4.7) };
         assert!((lo..hi).contains(&ratio), "qmc {qmc}: se ratio {ratio}");
     }
 }

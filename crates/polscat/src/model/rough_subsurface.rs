@@ -98,7 +98,8 @@ const SOBOL: [[u32; 32]; 4] = sobol_directions();
 
 const fn sobol_directions() -> [[u32; 32]; 4] {
     // (degree s, coefficient bits a₁…a_{s−1} as an integer, initial m₁…m_s)
-    let polys: [(usize, u32, [u32; 3]); 3] = [(1, 0, [1, 0, 0]), (2, 1, [1, 3, 0]), (3, 1, [1, 3, 1])];
+    let polys: [(usize, u32, [u32; 3]); 3] =
+        [(1, 0, [1, 0, 0]), (2, 1, [1, 3, 0]), (3, 1, [1, 3, 1])];
     let mut v = [[0u32; 32]; 4];
     let mut k = 0;
     while k < 32 {
@@ -164,7 +165,11 @@ fn owen_uniform(reversed: u32, seed: u32) -> f64 {
     x ^= x.wrapping_mul(0x0552_6c56);
     x ^= x.wrapping_mul(0x53a2_2864);
     let hi = x.reverse_bits();
-    let lo = (x ^ seed).wrapping_mul(0x9e37_79b9).wrapping_add(0x7f4a_7c15).wrapping_mul(0x85eb_ca6b) >> 11;
+    let lo = (x ^ seed)
+        .wrapping_mul(0x9e37_79b9)
+        .wrapping_add(0x7f4a_7c15)
+        .wrapping_mul(0x85eb_ca6b)
+        >> 11;
     (hi as f64 + lo as f64 * (1.0 / (1u64 << 21) as f64)) * (1.0 / 4_294_967_296.0)
 }
 
@@ -983,6 +988,50 @@ mod tests {
             checked += 1;
         }
         assert!(checked > 20);
+    }
+
+    #[test]
+    fn scrambled_sobol_points_are_stratified_in_each_side() {
+        // The first 2⁸ points, before and after the Owen scramble: dimensions 0–1 (the
+        // incident side) a (0, 8, 2)-net, one point in every elementary box of area 2⁻⁸;
+        // dimensions 2–3 (the exit side) a (1, 8, 2)-net, two in every box of area 2⁻⁷
+        // (Sobol's sequence, with these direction numbers, has t = 1 there).
+        let m = 8;
+        let n = 1usize << m;
+        for seeds in [[0u32, 0u32], [0x1234_5678, 0x9abc_def0]] {
+            for side in 0..2 {
+                let pts: Vec<[f64; 2]> = (0..n as u32)
+                    .map(|q| {
+                        let p = [
+                            sobol_bits(q, 2 * side).reverse_bits(),
+                            sobol_bits(q, 2 * side + 1).reverse_bits(),
+                        ];
+                        if seeds == [0, 0] {
+                            [
+                                p[0].reverse_bits() as f64 / 4_294_967_296.0,
+                                p[1].reverse_bits() as f64 / 4_294_967_296.0,
+                            ]
+                        } else {
+                            [owen_uniform(p[0], seeds[0]), owen_uniform(p[1], seeds[1])]
+                        }
+                    })
+                    .collect();
+                let t = side;
+                for k in 0..=m - t {
+                    let (nx, ny) = (1usize << k, 1usize << (m - t - k));
+                    let mut boxes = vec![0; nx * ny];
+                    for p in &pts {
+                        assert!((0.0..1.0).contains(&p[0]) && (0.0..1.0).contains(&p[1]));
+                        let (i, j) = ((p[0] * nx as f64) as usize, (p[1] * ny as f64) as usize);
+                        boxes[i * ny + j] += 1;
+                    }
+                    assert!(
+                        boxes.iter().all(|&c| c == 1 << t),
+                        "side {side} seeds {seeds:?}: boxes {nx}x{ny}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

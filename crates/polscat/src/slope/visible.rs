@@ -104,6 +104,12 @@ impl VisibleSlopes {
     /// `∫_b^∞ P(ζ) ζ · 2(sqrt(ζ² − b²) − b acos(b/ζ)) dζ` (`b = μ/σ`), by Gauss–Legendre
     /// quadrature in `x = sqrt(ζ − b)` (which removes the square-root edge); error < 1e-12.
     pub fn normalization(&self) -> f64 {
+        self.normalization_in_panels(PANELS)
+    }
+
+    /// [`VisibleSlopes::normalization`] with the quadrature on `panels` panels (each two
+    /// 48-point Gauss–Legendre rules).
+    fn normalization_in_panels(&self, panels: usize) -> f64 {
         if self.sigma == 0.0 {
             return self.mu;
         }
@@ -119,7 +125,6 @@ impl VisibleSlopes {
         };
         // The density has decayed below 1e-17 of its peak 40 rms slopes out.
         let x_max = (40.0 * s).sqrt();
-        let panels = 16;
         let h = x_max / panels as f64;
         let tail: f64 = (0..panels)
             .map(|i| gauss_legendre(integrand, h * i as f64, h * (i + 1) as f64))
@@ -185,6 +190,10 @@ impl VisibleSlopes {
     }
 }
 
+/// Panels of the quadrature of [`VisibleSlopes::normalization`]: 4 agree with 16 to 1e-14
+/// (`normalization_converges_on_four_panels`).
+const PANELS: usize = 4;
+
 /// Cells of the tabulated radial law of [`SmoothVisibleSlopes`].
 const RADIAL_CELLS: usize = 512;
 
@@ -216,6 +225,9 @@ pub struct SmoothVisibleSlopes {
     f: Vec<f64>,
     /// `∫₀^{ζ_j} f̃`, normalized so that the last entry is 1.
     cdf: Vec<f64>,
+    /// `guide[k]`: the last cell `j` with `cdf[j] ≤ k/RADIAL_CELLS`, where the search for
+    /// a uniform in `[k, k + 1)/RADIAL_CELLS` starts.
+    guide: Vec<u32>,
     /// `T/Z`: the interpolant's mass over the exact normalization.
     mass_ratio: f64,
     /// `T`.
@@ -246,11 +258,21 @@ impl SmoothVisibleSlopes {
         for c in &mut cdf {
             *c /= total;
         }
+        let mut guide = Vec::with_capacity(RADIAL_CELLS);
+        let mut j = 0;
+        for k in 0..RADIAL_CELLS {
+            let u = k as f64 / RADIAL_CELLS as f64;
+            while j + 1 < RADIAL_CELLS && cdf[j + 1] <= u {
+                j += 1;
+            }
+            guide.push(j as u32);
+        }
         SmoothVisibleSlopes {
             visible,
             h,
             f,
             cdf,
+            guide,
             mass_ratio: total / visible.normalization(),
             mass: total,
         }
@@ -265,9 +287,14 @@ impl SmoothVisibleSlopes {
     /// `[0, 1)`) and its importance weight (type docs).
     #[inline]
     pub fn sample(&self, u: [f64; 2]) -> ([f64; 2], f64) {
-        // Radius: the cell holding u₀ by bisection, then the root of the cell's quadratic
-        // distribution function, f_j x + (f_{j+1} − f_j) x²/(2h) = r, in its stable form.
-        let j = (self.cdf.partition_point(|&c| c <= u[0]) - 1).min(RADIAL_CELLS - 1);
+        // Radius: the cell holding u₀ (from the guide table, a step or two), then the root
+        // of the cell's quadratic distribution function, f_j x + (f_{j+1} − f_j) x²/(2h) = r,
+        // in its stable form.
+        let k = ((u[0] * RADIAL_CELLS as f64) as usize).min(RADIAL_CELLS - 1);
+        let mut j = self.guide[k] as usize;
+        while j + 1 < RADIAL_CELLS && self.cdf[j + 1] <= u[0] {
+            j += 1;
+        }
         let r = (u[0] - self.cdf[j]) * self.mass;
         let (f0, f1) = (self.f[j], self.f[j + 1]);
         let slope = (f1 - f0) / self.h;
@@ -287,7 +314,10 @@ impl SmoothVisibleSlopes {
             0.0
         };
         let (_, cos_a, sin_a) = self.visible.azimuth(&arc, u[1]);
-        let (d, e) = (self.visible.dir, [-self.visible.dir[1], self.visible.dir[0]]);
+        let (d, e) = (
+            self.visible.dir,
+            [-self.visible.dir[1], self.visible.dir[0]],
+        );
         (
             [
                 zeta * (cos_a * d[0] + sin_a * e[0]),
@@ -564,6 +594,24 @@ mod tests {
     }
 
     #[test]
+    fn normalization_converges_on_four_panels() {
+        let mut worst: f64 = 0.0;
+        for family in [SlopeFamily::Gaussian, SlopeFamily::Exponential] {
+            for rms in [0.001, 0.05, 0.3, 1.0, 2.0, 5.0, 20.0] {
+                for theta in [0.0, 10.0, 30.0, 60.0, 80.0, 89.0, 89.99] {
+                    let v = VisibleSlopes::incident(dist(family, rms), &incident(theta));
+                    let (coarse, fine) = (
+                        v.normalization_in_panels(PANELS),
+                        v.normalization_in_panels(64),
+                    );
+                    worst = worst.max((coarse / fine - 1.0).abs());
+                }
+            }
+        }
+        assert!(worst < 1e-14, "{worst}");
+    }
+
+    #[test]
     fn smooth_surfaces_project_like_the_mean_plane() {
         let v = VisibleSlopes::incident(dist(SlopeFamily::Gaussian, 0.01), &incident(40.0));
         assert!((v.normalization() - 40f64.to_radians().cos()).abs() < 1e-12);
@@ -593,6 +641,17 @@ mod tests {
     /// equal P-probability in `ζ` (20) times 24 azimuth bins relative to `â`; returns
     /// `(χ², degrees of freedom)`.
     fn chi_square(v: &VisibleSlopes, n: usize, seed: u64) -> (f64, usize) {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        chi_square_weighted(v, n, || (v.sample(|| rng.gen::<f64>()), 1.0))
+    }
+
+    /// The same for weighted samples: each bin's sum of weights against its expectation,
+    /// over the bin's sum of squared weights (Pearson's statistic when the weights are 1).
+    fn chi_square_weighted(
+        v: &VisibleSlopes,
+        n: usize,
+        mut draw: impl FnMut() -> ([f64; 2], f64),
+    ) -> (f64, usize) {
         let (nr, na) = (20, 24);
         // Radial bin edges: quantiles of the radial law of P, by bisection.
         let mut edges = vec![0.0];
@@ -640,10 +699,10 @@ mod tests {
         }
         let total: f64 = expected.iter().sum();
         assert!((total - 1.0).abs() < 1e-4, "binned density sums to {total}");
-        let mut counts = vec![0usize; nr * na];
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let mut counts = vec![0.0; nr * na];
+        let mut squares = vec![0.0; nr * na];
         for _ in 0..n {
-            let t = v.sample(|| rng.gen::<f64>());
+            let (t, weight) = draw();
             let r = t[0].hypot(t[1]);
             let u = t[0] * v.dir[0] + t[1] * v.dir[1];
             let w = -t[0] * v.dir[1] + t[1] * v.dir[0];
@@ -653,27 +712,29 @@ mod tests {
                 .saturating_sub(1)
                 .min(nr - 1);
             let j = ((a / TAU * na as f64) as usize).min(na - 1);
-            counts[i * na + j] += 1;
+            counts[i * na + j] += weight;
+            squares[i * na + j] += weight * weight;
         }
         // Pool bins with fewer than 5 expected counts (facets facing away have none).
         let mut chi2 = 0.0;
         let mut dof = 0usize;
-        let (mut pool_e, mut pool_c) = (0.0, 0usize);
-        for (e, c) in expected.iter().zip(&counts) {
+        let (mut pool_e, mut pool_c, mut pool_q) = (0.0, 0.0, 0.0);
+        for ((e, c), q) in expected.iter().zip(&counts).zip(&squares) {
             let e = e * n as f64;
             if e < 5.0 {
                 pool_e += e;
                 pool_c += c;
+                pool_q += q;
                 continue;
             }
-            chi2 += (*c as f64 - e).powi(2) / e;
+            chi2 += (c - e).powi(2) / q.max(1.0);
             dof += 1;
         }
         if pool_e >= 5.0 {
-            chi2 += (pool_c as f64 - pool_e).powi(2) / pool_e;
+            chi2 += (pool_c - pool_e).powi(2) / pool_q.max(1.0);
             dof += 1;
         } else {
-            assert!(pool_c <= 20, "{pool_c} samples where the density is ~0");
+            assert!(pool_c <= 20.0, "{pool_c} samples where the density is ~0");
         }
         (chi2, dof - 1)
     }
@@ -715,6 +776,87 @@ mod tests {
                 chi2 < chi2_critical(dof),
                 "{family} rms {rms} k {k:?}: χ² = {chi2} on {dof} dof"
             );
+        }
+    }
+
+    #[test]
+    fn smooth_map_with_its_weights_follows_the_projected_area_density() {
+        // The weighted samples of the rejection-free map, from independent uniforms, binned
+        // like the exact sampler's; the weights stay near 1 (mean square deviation below
+        // 1e-4; they stray furthest in the first cell, where f ∝ ζ, or ∝ ζ² at grazing
+        // incidence, and the interpolant is coarsest relative to f).
+        let cases = [
+            (SlopeFamily::Gaussian, 0.5, incident(70.0), true),
+            (SlopeFamily::Exponential, 2.0, incident(60.0), true),
+            (SlopeFamily::Exponential, 2.0, incident(89.9), true),
+            (
+                SlopeFamily::Gaussian,
+                1.5,
+                Vec3::new(-0.3, 0.9, 0.3).normalize(),
+                false,
+            ),
+            (
+                SlopeFamily::Exponential,
+                0.2,
+                Vec3::new(0.0, 0.0, 1.0),
+                false,
+            ),
+        ];
+        for (idx, (family, rms, k, inc)) in cases.into_iter().enumerate() {
+            let d = dist(family, rms);
+            let v = if inc {
+                VisibleSlopes::incident(d, &k)
+            } else {
+                VisibleSlopes::exiting(d, &k)
+            };
+            let smooth = SmoothVisibleSlopes::new(v);
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(31 + idx as u64);
+            let (mut lo, mut hi, mut dev2) = (f64::INFINITY, 0.0_f64, 0.0);
+            let (chi2, dof) = chi_square_weighted(&v, 1_000_000, || {
+                let (t, w) = smooth.sample([rng.gen(), rng.gen()]);
+                assert!(v.projected_cosine(t) >= -1e-12, "{t:?} faces away");
+                (lo, hi) = (lo.min(w), hi.max(w));
+                dev2 += (w - 1.0).powi(2) / 1e6;
+                (t, w)
+            });
+            assert!(
+                chi2 < chi2_critical(dof),
+                "{family} rms {rms} k {k:?}: χ² = {chi2} on {dof} dof"
+            );
+            assert!(
+                lo > 0.0 && hi < 1.15 && dev2 < 1e-4,
+                "{family} rms {rms}: weights {lo} … {hi}, mean square deviation {dev2}"
+            );
+        }
+    }
+
+    #[test]
+    fn smooth_map_is_monotone_in_each_uniform() {
+        // Radius increasing in u₀, azimuth increasing in u₁: the map keeps the structure of
+        // quasi-random points.
+        let v = VisibleSlopes::exiting(
+            dist(SlopeFamily::Exponential, 2.0),
+            &Vec3::new(0.8, 0.1, 0.3).normalize(),
+        );
+        let smooth = SmoothVisibleSlopes::new(v);
+        let (d, e) = (v.dir, [-v.dir[1], v.dir[0]]);
+        for &u1 in &[0.01, 0.3, 0.5, 0.77, 0.999] {
+            let mut last = -1.0;
+            for i in 0..2000 {
+                let (t, _) = smooth.sample([(i as f64 + 0.5) / 2000.0, u1]);
+                let r = t[0].hypot(t[1]);
+                assert!(r > last, "radius not increasing at {i}");
+                last = r;
+            }
+        }
+        for &u0 in &[0.01, 0.3, 0.5, 0.77, 0.999] {
+            let mut last = -10.0;
+            for i in 0..2000 {
+                let (t, _) = smooth.sample([u0, (i as f64 + 0.5) / 2000.0]);
+                let a = (t[0] * e[0] + t[1] * e[1]).atan2(t[0] * d[0] + t[1] * d[1]);
+                assert!(a > last, "azimuth not increasing at {i}");
+                last = a;
+            }
         }
     }
 
