@@ -30,16 +30,22 @@
 //!   exit side of each geometry one stream keyed by `(seed, θi, θs, φs)`. A geometry is
 //!   evaluated start to end on one thread, so results are bit-identical whatever the
 //!   number of threads, and the same whether a geometry is evaluated alone or in a scan.
-//! * Variance reduction (chosen by measurement; README): the pairs are split into 32
-//!   replicates; in each, the *first* proposal of pair `q` on each side and its acceptance
-//!   test take their five uniforms from point `q` of a 10-dimensional Kronecker sequence
-//!   under a random shift of that replicate (randomized quasi-Monte Carlo), any retries
-//!   from the side's stream, so every facet is still drawn exactly from its density. The
-//!   integrand is nearly a sum of an incident-side and an exit-side term, which such
-//!   points integrate much better than independent ones. In the plane of incidence each
-//!   pair is also averaged with its mirror image. The standard error is that of the mean
-//!   of the 32 independent replicates; [`RoughSubsurface::with_qmc`]`(false)` gives plain
-//!   independent pairs, with the error from their sample variance.
+//! * Variance reduction (chosen by measurement; README): the integrand is nearly a sum of
+//!   an incident-side and an exit-side term, which quasi-random points integrate far
+//!   better than independent ones — provided the map from uniforms to facets is smooth,
+//!   which rejection sampling is not. So each facet is drawn from two uniforms by the
+//!   rejection-free map of [`SmoothVisibleSlopes`] (radius by inverting a tabulated radial
+//!   law, azimuth by inverting its exact distribution function) and carries the map's
+//!   importance weight, which keeps every estimate exactly unbiased. The four uniforms of
+//!   a pair are one point of Sobol's sequence (dimensions 0–1 the incident facet, 2–3 the
+//!   exit facet), Owen-scrambled independently in each of 16 replicates; pair `i` is point
+//!   `i / 16` of replicate `i mod 16`. The standard error is that of the mean of the 16
+//!   independent replicates. On the CARC parameters this gives 43× (polarized phase
+//!   function) and 13× (`hg`) lower variance than independent pairs at 5000 pairs. In the
+//!   plane of incidence each pair is also averaged with its mirror image.
+//!   [`RoughSubsurface::with_qmc`]`(false)` gives plain independent pairs (each facet
+//!   exact by rejection), with the error from their sample variance;
+//!   [`Sampling::Kronecker`] is the earlier quasi-random scheme, kept for comparison.
 
 use super::facet::facet_jones;
 use super::Estimate;
@@ -56,7 +62,9 @@ use std::f64::consts::PI;
 /// of each angle of incidence is held in memory, ~150 bytes a sample).
 pub const MAX_SAMPLES: usize = 2_000_000;
 
-/// The number of randomized replicates of the quasi-Monte Carlo estimate.
+/// The number of randomized replicates of the quasi-Monte Carlo estimate: fewer replicates
+/// hold more points each, which the scrambled nets integrate better (16 against 32: twice
+/// lower variance at 5000 pairs), but give a noisier error estimate (15 degrees of freedom).
 const REPLICATES: usize = 16;
 
 /// Steps of the Kronecker sequence in 10 dimensions, `1/φ^k` (`φ` the positive root of
@@ -191,10 +199,13 @@ enum Drawer {
 pub enum Sampling {
     /// Independent pairs, each facet exact by rejection (THEORY.md Sec. 9 as written).
     Independent,
-    /// First proposals of the rejection sampler from a randomly shifted Kronecker sequence.
+    /// First proposals of the rejection sampler from a randomly shifted Kronecker sequence
+    /// (10 dimensions, the generalized golden ratio), retries from the random stream: the
+    /// earlier quasi-random scheme, 2.7× lower variance than independent pairs at 5000
+    /// pairs with 32 replicates; kept for comparison (`examples/mc_variance.rs`).
     Kronecker,
     /// Owen-scrambled Sobol points through the smooth weighted map of
-    /// [`crate::slope::SmoothVisibleSlopes`].
+    /// [`crate::slope::SmoothVisibleSlopes`]: the default (module docs).
     Sobol,
 }
 
@@ -447,8 +458,8 @@ impl RoughSubsurface {
         }
     }
 
-    /// The same model with independent pairs (`qmc = false`) or randomized quasi-random
-    /// first proposals (`qmc = true`, the default).
+    /// The same model with independent pairs (`qmc = false`) or scrambled Sobol points
+    /// through the smooth facet map (`qmc = true`, the default).
     pub fn with_qmc(&self, qmc: bool) -> Self {
         self.with_sampling(if qmc {
             Sampling::Sobol

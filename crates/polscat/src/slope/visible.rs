@@ -28,6 +28,13 @@
 //! and at grazing incidence. The proposal is a pure function of its uniforms, in the
 //! manner of pbrt's samplers; [`VisibleSlopes::sample`] runs the rejection loop on any
 //! source of uniforms.
+//!
+//! # Smooth sampling, for quasi-random points
+//!
+//! Rejection breaks the structure of quasi-random points (the number of uniforms a facet
+//! consumes varies, and accepted points are a discontinuous function of them).
+//! [`SmoothVisibleSlopes`] is a rejection-free, monotone and smooth map from two uniforms
+//! to a facet, exact through an importance weight close to 1.
 
 use super::{SlopeDistribution, SlopeFamily, SQRT6};
 use crate::polar::fresnel::gauss_legendre;
