@@ -30,6 +30,7 @@ pub mod model;
 pub mod phase;
 pub mod polar;
 pub mod slope;
+mod trig;
 
 pub use config::{load_model, parse_model, ConfigError};
 pub use geometry::{Geometry, GeometryError, Mode};

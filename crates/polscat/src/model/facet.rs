@@ -8,6 +8,7 @@ use crate::polar::{
     RealJones, SpBasis, Vec3,
 };
 use crate::slope::SlopeDistribution;
+use crate::trig::sin_cos;
 
 /// Facet-model scattering of a rough interface between air and a medium of index
 /// `n + ik`, with no shadowing. Reflection: SCATMECH's `Facet_BRDF_Model` type 0;
@@ -109,6 +110,102 @@ pub(crate) fn facet_jones(
     Jones::from_fn(|r, c| a_s * a[(r, c)] + a_p * b[(r, c)])
 }
 
+/// The Stokes rotations between the global s/p bases of `k_i = (sin θi, 0, −cos θi)` and
+/// the reflected `k₂ = (sin θ₂ cos φ, sin θ₂ sin φ, cos θ₂)` and the local basis
+/// `ŝ_l ∥ k_i × k₂` of the facet that joins them (THEORY.md Sec. 7), as
+/// `[cos 2χ_i, sin 2χ_i, cos 2χ₂, sin 2χ₂]`; `None` where they are undefined (see below).
+///
+/// The local basis is a rotation of each global one about its ray: `ŝ_l = cos χ ŝ +
+/// sin χ p̂`. With `c = k_i × k₂`, `c·ŝ_i = cos θi sin θ₂ cos φ + sin θi cos θ₂`,
+/// `c·p̂_i = −sin θ₂ sin φ`, `c·ŝ₂ = cos θi sin θ₂ + sin θi cos θ₂ cos φ`,
+/// `c·p̂₂ = −sin θi sin φ` (from `ŝ = (sin φ, −cos φ, 0)`, `p̂ = (z cos φ, z sin φ,
+/// −sin θ)`); the double angles follow without normalizing `c`: `cos 2χ = (x² − y²)/(x² +
+/// y²)`, `sin 2χ = 2xy/(x² + y²)`, unchanged when `x` and `y` are scaled alike. The
+/// scattered ray's rotation enters as its inverse, `R₂ = [[cos χ₂, −sin χ₂], [sin χ₂,
+/// cos χ₂]]`, hence the sign of its `sin 2χ`.
+///
+/// On the backward side (`cos φ < 0`) the two `x` cancel near retro-reflection, where
+/// `c → 0` and `M` depends on the small difference of the two rotations. There they are
+/// written as `±d + (·)(1 + cos φ)` with the one rounded `d = sin(θi − θ₂)` shared, and
+/// `1 + cos φ = sin²φ/(1 − cos φ)`, all scaled by `1 − cos φ`.
+///
+/// `None` when the second ray is at the pole (`sin θ₂ ≤ 1e-12`, where
+/// [`SpBasis::of_angles`] defers to the `k ∥ ẑ` convention) or the rays are parallel,
+/// `|k_i × n̂| ≤ 1e-12` as in [`local_s`] (`|k_i × n̂|² = |c|²/|h|²`, `len2 = |h|²`).
+#[inline]
+pub(crate) fn local_rotations(
+    (sin_i, cos_i): (f64, f64),
+    (sin_2, cos_2): (f64, f64),
+    (sin_p, cos_p): (f64, f64),
+    len2: f64,
+) -> Option<[f64; 4]> {
+    let (x_i, y_i, x_2, y_2, w) = if cos_p >= 0.0 {
+        (
+            cos_i * sin_2 * cos_p + sin_i * cos_2,
+            -sin_2 * sin_p,
+            cos_i * sin_2 + sin_i * cos_2 * cos_p,
+            -sin_i * sin_p,
+            1.0,
+        )
+    } else {
+        let w = 1.0 - cos_p;
+        let d = (sin_i * cos_2 - cos_i * sin_2) * w;
+        let e = sin_p * sin_p;
+        (
+            d + cos_i * sin_2 * e,
+            -sin_2 * sin_p * w,
+            sin_i * cos_2 * e - d,
+            -sin_i * sin_p * w,
+            w,
+        )
+    };
+    let (l_i, l_2) = (x_i * x_i + y_i * y_i, x_2 * x_2 + y_2 * y_2);
+    if !(sin_2 > 1e-12 && l_i > 1e-24 * len2 * (w * w) && l_2 > 0.0) {
+        return None;
+    }
+    // One division for both normalizations.
+    let inv = 1.0 / (l_i * l_2);
+    let (inv_i, inv_2) = (inv * l_2, inv * l_i);
+    Some([
+        (x_i * x_i - y_i * y_i) * inv_i,
+        2.0 * x_i * y_i * inv_i,
+        (x_2 * x_2 - y_2 * y_2) * inv_2,
+        -2.0 * x_2 * y_2 * inv_2,
+    ])
+}
+
+/// `M(R₂) · D · M(R_i)` for the Mueller matrix `D` of `diag(r_s, r_p)`,
+/// `D = [[a, b, 0, 0], [b, a, 0, 0], [0, 0, Re z, Im z], [0, 0, −Im z, Re z]]` with
+/// `a = ½(|r_s|² + |r_p|²)`, `b = ½(|r_s|² − |r_p|²)`, `z = r_s r_p*`, and the Stokes
+/// rotations `M(R) = [[1, 0, 0, 0], [0, C, S, 0], [0, −S, C, 0], [0, 0, 0, 1]]` of
+/// [`local_rotations`].
+#[inline]
+pub(crate) fn rotated_diagonal(a: f64, b: f64, z: Complex, rot: &[f64; 4]) -> Mueller {
+    let [ci, si, c2, s2] = *rot;
+    let (zr, zi) = (z.re, z.im);
+    // Rows 1 and 2 of D M(R_i), before the outgoing rotation mixes them.
+    let (r1_1, r1_2) = (a * ci, a * si);
+    let (r2_1, r2_2) = (-zr * si, zr * ci);
+    Mueller::new(
+        a,
+        b * ci,
+        b * si,
+        0.0,
+        c2 * b,
+        c2 * r1_1 + s2 * r2_1,
+        c2 * r1_2 + s2 * r2_2,
+        s2 * zi,
+        -s2 * b,
+        c2 * r2_1 - s2 * r1_1,
+        c2 * r2_2 - s2 * r1_2,
+        c2 * zi,
+        0.0,
+        zi * si,
+        -zi * ci,
+        zr,
+    )
+}
+
 impl Facet {
     /// A facet model of index `n + ik` and the given slopes. Validation of the ranges is
     /// done by the model-file reader; here `n` must have a positive real part and `k ≥ 0`.
@@ -139,10 +236,53 @@ impl Facet {
     }
 
     /// `F = P(ζ) / (4 cos⁴θn cos θi cos θs) · M(J)` (THEORY.md Sec. 7).
+    ///
+    /// `J = R_s diag(r_s, r_p) R_i`, with `R_i`, `R_s` the rotations from the global s/p
+    /// bases of the two rays to the local basis of the facet; so
+    /// `M(J) = M(R_s) M(diag(r_s, r_p)) M(R_i)` is formed in closed form
+    /// ([`local_rotations`], [`rotated_diagonal`]), with no vectors, cross products or
+    /// square roots for the bases.
     #[inline]
     pub fn reflection(&self, g: &Geometry) -> Mueller {
-        // The directions of Geometry::k_incident and k_scattered, keeping the sines and
-        // cosines for the bases.
+        let (sin_i, cos_i) = sin_cos(g.theta_i);
+        let (sin_s, cos_s) = sin_cos(g.theta_s);
+        let (sin_p, cos_p) = sin_cos(g.phi_s);
+        // h = k_s − k_i, the unnormalized facet normal.
+        let (hx, hy, hz) = (sin_s * cos_p - sin_i, sin_s * sin_p, cos_s + cos_i);
+        let len2 = hx * hx + hy * hy + hz * hz;
+        let rot = match local_rotations((sin_i, cos_i), (sin_s, cos_s), (sin_p, cos_p), len2) {
+            Some(rot) if hz > 0.0 => rot,
+            _ => return self.reflection_by_projections(g),
+        };
+        let inv_hz2 = 1.0 / (hz * hz);
+        let tan2 = (hx * hx + hy * hy) * inv_hz2;
+        // |k_s − k_i| = 2 cos ι for unit k_i and its mirror image k_s.
+        let cos_iota = (0.5 * len2.sqrt()).min(1.0);
+        let (rs2, rp2, z) = if self.n.im == 0.0 && self.n.re >= 1.0 {
+            // No absorption and no total reflection: real amplitudes.
+            let (r_s, r_p) = reflection_real(cos_iota, self.n.re);
+            (r_s * r_s, r_p * r_p, Complex::new(r_s * r_p, 0.0))
+        } else {
+            let fr = fresnel_coefficients(cos_iota, self.n);
+            (fr.r_s.norm_sqr(), fr.r_p.norm_sqr(), fr.r_s * fr.r_p.conj())
+        };
+        // 1/cos⁴θn = (|h|²/h_z²)².
+        let sec2 = len2 * inv_hz2;
+        let scale = self.slopes.density_of_tan2(tan2) * sec2 * sec2 / (4.0 * cos_i * cos_s);
+        rotated_diagonal(
+            0.5 * scale * (rs2 + rp2),
+            0.5 * scale * (rs2 - rp2),
+            z * scale,
+            &rot,
+        )
+    }
+
+    /// [`Facet::reflection`] built from the local basis vectors ([`facet_projections`]),
+    /// for the geometries where the closed form's rotations are undefined: the scattered
+    /// ray at the pole (its basis follows the `k ∥ ẑ` convention) or retro-reflection
+    /// (`k_s = −k_i`, where any local basis serves).
+    #[cold]
+    fn reflection_by_projections(&self, g: &Geometry) -> Mueller {
         let (sin_i, cos_i) = g.theta_i.sin_cos();
         let (sin_s, cos_s) = g.theta_s.sin_cos();
         let (sin_p, cos_p) = g.phi_s.sin_cos();
@@ -155,7 +295,6 @@ impl Facet {
         let b_i = SpBasis::of_angles(sin_i, 0.0, 1.0, &k_i);
         let b_s = SpBasis::of_angles(sin_s, sin_p, cos_p, &k_s);
         let m = if self.n.im == 0.0 && self.n.re >= 1.0 {
-            // No absorption and no total reflection: a real Jones matrix.
             let (r_s, r_p) = reflection_real(facet.cos_iota, self.n.re);
             let (a, b) = facet_projections(&k_i, &b_i, &k_s, &b_s, &normal);
             mueller_of_real_jones(&(a * r_s + b * r_p))
