@@ -6,8 +6,8 @@
 //! call with data-dependent branches. Here the angle is reduced to `r ∈ [−π/4, π/4]` by
 //! the nearest multiple `q` of `π/2` (Cody–Waite: `π/2` split in three parts whose
 //! leading two have 33 significant bits, so `q·part` is exact for `|q| < 2²⁰`), and
-//! `sin r`, `cos r` are their Taylor series to `r¹⁷` and `r¹⁸` (truncation below
-//! 1e-19 on the interval), in Horner form. The result is within a few units in the last
+//! `sin r`, `cos r` are their Taylor series to `r¹⁵` and `r¹⁶` (truncation below
+//! 5e-17 and 3e-18 on the interval), in Estrin form. The result is within a few units in the last
 //! place of the correctly rounded values; angles beyond `|x| ≤ 10⁵` (and non-finite
 //! ones) go to the platform function.
 
@@ -36,25 +36,23 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let q = t - ROUNDER;
     let r = ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
     let z = r * r;
-    // sin r = r (1 − z/3! + z²/5! − …), cos r = 1 − z/2! + z²/4! − …
-    let sp = -1.0 / 6.0
-        + z * (1.0 / 120.0
-            + z * (-1.0 / 5_040.0
-                + z * (1.0 / 362_880.0
-                    + z * (-1.0 / 39_916_800.0
-                        + z * (1.0 / 6_227_020_800.0
-                            + z * (-1.0 / 1_307_674_368_000.0
-                                + z * (1.0 / 355_687_428_096_000.0)))))));
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    // sin r = r (1 + z·S(z)), cos r = 1 − z/2 + z²·C(z), S and C of degree 6 in z,
+    // evaluated by Estrin's scheme (pairs, then pairs of pairs) for a short dependency
+    // chain.
+    let s01 = -1.0 / 6.0 + z * (1.0 / 120.0);
+    let s23 = -1.0 / 5_040.0 + z * (1.0 / 362_880.0);
+    let s45 = -1.0 / 39_916_800.0 + z * (1.0 / 6_227_020_800.0);
+    let s6 = -1.0 / 1_307_674_368_000.0;
+    let sp = (s01 + z2 * s23) + z4 * (s45 + z2 * s6);
     let s = r + r * z * sp;
-    let cp = 1.0 / 24.0
-        + z * (-1.0 / 720.0
-            + z * (1.0 / 40_320.0
-                + z * (-1.0 / 3_628_800.0
-                    + z * (1.0 / 479_001_600.0
-                        + z * (-1.0 / 87_178_291_200.0
-                            + z * (1.0 / 20_922_789_888_000.0
-                                + z * (-1.0 / 6_402_373_705_728_000.0)))))));
-    let c = 1.0 - 0.5 * z + z * z * cp;
+    let c01 = 1.0 / 24.0 + z * (-1.0 / 720.0);
+    let c23 = 1.0 / 40_320.0 + z * (-1.0 / 3_628_800.0);
+    let c45 = 1.0 / 479_001_600.0 + z * (-1.0 / 87_178_291_200.0);
+    let c6 = 1.0 / 20_922_789_888_000.0;
+    let cp = (c01 + z2 * c23) + z4 * (c45 + z2 * c6);
+    let c = 1.0 - 0.5 * z + z2 * cp;
     // x = qπ/2 + r: quadrant 1 swaps and negates the cosine's role, 2 negates both, 3 is
     // quadrant 1 negated.
     let (s, c) = if quadrant & 1 == 0 { (s, c) } else { (c, -s) };

@@ -254,24 +254,36 @@ impl Facet {
             Some(rot) if hz > 0.0 => rot,
             _ => return self.reflection_by_projections(g),
         };
-        let inv_hz2 = 1.0 / (hz * hz);
+        // 1/h_z² and 1/(4 cos θi cos θs) from one division.
+        let inv = 1.0 / (hz * hz * (4.0 * cos_i * cos_s));
+        let inv_hz2 = inv * (4.0 * cos_i * cos_s);
         let tan2 = (hx * hx + hy * hy) * inv_hz2;
+        let density = self.slopes.density_of_tan2(tan2);
         // |k_s − k_i| = 2 cos ι for unit k_i and its mirror image k_s.
-        let cos_iota = (0.5 * len2.sqrt()).min(1.0);
+        let cos2_iota = (0.25 * len2).min(1.0);
         let (rs2, rp2, z) = if self.n.im == 0.0 && self.n.re >= 1.0 {
-            // No absorption and no total reflection: real amplitudes.
-            let (r_s, r_p) = reflection_real(cos_iota, self.n.re);
+            // No absorption and no total reflection: real amplitudes,
+            // r_s = (cos ι − w)/(cos ι + w), r_p = (n² cos ι − w)/(n² cos ι + w) with
+            // w = n cos ι_t = sqrt(n² − 1 + cos²ι); both square roots start from cos²ι,
+            // and the two quotients share one division.
+            let n2 = self.n.re * self.n.re;
+            let ci = cos2_iota.sqrt();
+            let w = ((n2 - 1.0) + cos2_iota).sqrt();
+            let (ds, dp) = (ci + w, n2 * ci + w);
+            let inv_d = 1.0 / (ds * dp);
+            let r_s = (ci - w) * dp * inv_d;
+            let r_p = (n2 * ci - w) * ds * inv_d;
             (r_s * r_s, r_p * r_p, Complex::new(r_s * r_p, 0.0))
         } else {
-            let fr = fresnel_coefficients(cos_iota, self.n);
+            let fr = fresnel_coefficients(cos2_iota.sqrt(), self.n);
             (fr.r_s.norm_sqr(), fr.r_p.norm_sqr(), fr.r_s * fr.r_p.conj())
         };
-        // 1/cos⁴θn = (|h|²/h_z²)².
-        let sec2 = len2 * inv_hz2;
-        let scale = self.slopes.density_of_tan2(tan2) * sec2 * sec2 / (4.0 * cos_i * cos_s);
+        // P/(4 cos⁴θn cos θi cos θs) with 1/cos⁴θn = (|h|²/h_z²)².
+        let scale = density * (len2 * len2) * (inv_hz2 * inv);
+        let half = 0.5 * scale;
         rotated_diagonal(
-            0.5 * scale * (rs2 + rp2),
-            0.5 * scale * (rs2 - rp2),
+            half * (rs2 + rp2),
+            half * (rs2 - rp2),
             z * scale,
             &rot,
         )

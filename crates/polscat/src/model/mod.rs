@@ -98,6 +98,20 @@ impl Component {
         }
     }
 
+    /// The Mueller matrix (sr⁻¹) at one geometry in a supported mode: the exact value, or
+    /// for a Monte Carlo component its estimate.
+    #[inline]
+    pub fn mueller(&self, g: &Geometry, mode: Mode) -> Mueller {
+        match self {
+            Component::Facet(f) => f.mueller(g, mode),
+            Component::SingleScatter(s) => s.mueller(g),
+            Component::Diffuse(d) => d.mueller(g),
+            Component::Lambertian(l) => l.mueller(),
+            Component::MaxwellBeard(m) => m.mueller(g),
+            Component::RoughSubsurface(r) => r.estimate(g).value,
+        }
+    }
+
     /// The estimate at one geometry in a supported mode.
     #[inline]
     pub fn estimate(&self, g: &Geometry, mode: Mode) -> Estimate {
@@ -206,7 +220,15 @@ impl Model {
     #[inline]
     pub fn mueller(&self, g: &Geometry) -> Mueller {
         match self.components.as_slice() {
-            [one] => one.component.estimate(g, self.mode).value * one.weight,
+            [one] => {
+                let m = one.component.mueller(g, self.mode);
+                // A single component usually has weight 1.
+                if one.weight == 1.0 {
+                    m
+                } else {
+                    m * one.weight
+                }
+            }
             _ => self.estimate(g).value,
         }
     }
