@@ -23,6 +23,7 @@
 
 pub mod config;
 pub mod data;
+mod elementary;
 pub mod fit;
 pub mod geometry;
 pub mod integrate;
@@ -30,7 +31,6 @@ pub mod model;
 pub mod phase;
 pub mod polar;
 pub mod slope;
-mod trig;
 
 pub use config::{load_model, parse_model, ConfigError};
 pub use geometry::{Geometry, GeometryError, Mode};

@@ -1,6 +1,7 @@
 //! Facet scattering by the rough exposed surface: reflection (THEORY.md Sec. 7) and
 //! transmission (Sec. 8).
 
+use crate::elementary::{sin_cos, sin_cos_pair};
 use crate::geometry::{Geometry, Mode};
 use crate::polar::fresnel::{reflection_real, transmission_real};
 use crate::polar::{
@@ -8,7 +9,6 @@ use crate::polar::{
     RealJones, SpBasis, Vec3,
 };
 use crate::slope::SlopeDistribution;
-use crate::trig::sin_cos;
 
 /// Facet-model scattering of a rough interface between air and a medium of index
 /// `n + ik`, with no shadowing. Reflection: SCATMECH's `Facet_BRDF_Model` type 0;
@@ -244,8 +244,7 @@ impl Facet {
     /// square roots for the bases.
     #[inline]
     pub fn reflection(&self, g: &Geometry) -> Mueller {
-        let (sin_i, cos_i) = sin_cos(g.theta_i);
-        let (sin_s, cos_s) = sin_cos(g.theta_s);
+        let ((sin_i, cos_i), (sin_s, cos_s)) = sin_cos_pair(g.theta_i, g.theta_s);
         let (sin_p, cos_p) = sin_cos(g.phi_s);
         // h = k_s − k_i, the unnormalized facet normal.
         let (hx, hy, hz) = (sin_s * cos_p - sin_i, sin_s * sin_p, cos_s + cos_i);
@@ -281,12 +280,7 @@ impl Facet {
         // P/(4 cos⁴θn cos θi cos θs) with 1/cos⁴θn = (|h|²/h_z²)².
         let scale = density * (len2 * len2) * (inv_hz2 * inv);
         let half = 0.5 * scale;
-        rotated_diagonal(
-            half * (rs2 + rp2),
-            half * (rs2 - rp2),
-            z * scale,
-            &rot,
-        )
+        rotated_diagonal(half * (rs2 + rp2), half * (rs2 - rp2), z * scale, &rot)
     }
 
     /// [`Facet::reflection`] built from the local basis vectors ([`facet_projections`]),

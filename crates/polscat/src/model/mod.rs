@@ -221,13 +221,13 @@ impl Model {
     pub fn mueller(&self, g: &Geometry) -> Mueller {
         match self.components.as_slice() {
             [one] => {
-                let m = one.component.mueller(g, self.mode);
-                // A single component usually has weight 1.
-                if one.weight == 1.0 {
-                    m
-                } else {
-                    m * one.weight
+                let mut m = one.component.mueller(g, self.mode);
+                // A single component usually has weight 1; scaling in place lets the
+                // component write straight into the result.
+                if one.weight != 1.0 {
+                    m *= one.weight;
                 }
+                m
             }
             _ => self.estimate(g).value,
         }
