@@ -263,15 +263,20 @@ impl Facet {
         let (rs2, rp2, z) = if self.n.im == 0.0 && self.n.re >= 1.0 {
             // No absorption and no total reflection: real amplitudes,
             // r_s = (cos ι − w)/(cos ι + w), r_p = (n² cos ι − w)/(n² cos ι + w) with
-            // w = n cos ι_t = sqrt(n² − 1 + cos²ι); both square roots start from cos²ι,
-            // and the two quotients share one division.
-            let n2 = self.n.re * self.n.re;
+            // w = n cos ι_t = sqrt(n² − 1 + cos²ι); both square roots start from cos²ι.
+            // The numerators, rationalized, carry the factor n² − 1 = (n − 1)(n + 1)
+            // (accurate for n near 1): cos ι − w = −(n² − 1)/(cos ι + w),
+            // n² cos ι − w = (n² − 1)((n² + 1) cos²ι − 1)/(n² cos ι + w); the two
+            // quotients share one division.
+            let n = self.n.re;
+            let (n2, m) = (n * n, (n - 1.0) * (n + 1.0));
             let ci = cos2_iota.sqrt();
-            let w = ((n2 - 1.0) + cos2_iota).sqrt();
+            let w = (m + cos2_iota).sqrt();
             let (ds, dp) = (ci + w, n2 * ci + w);
-            let inv_d = 1.0 / (ds * dp);
-            let r_s = (ci - w) * dp * inv_d;
-            let r_p = (n2 * ci - w) * ds * inv_d;
+            let (ds2, dp2) = (ds * ds, dp * dp);
+            let inv_d = m / (ds2 * dp2);
+            let r_s = -dp2 * inv_d;
+            let r_p = ((n2 + 1.0) * cos2_iota - 1.0) * ds2 * inv_d;
             (r_s * r_s, r_p * r_p, Complex::new(r_s * r_p, 0.0))
         } else {
             let fr = fresnel_coefficients(cos2_iota.sqrt(), self.n);
@@ -352,5 +357,158 @@ impl Facet {
         let scale = self.slopes.density_of_tan2(tan2) * n * n * n * cos_it * cos_it
             / (cn * cn * cn * cn * cos_i * cos_s * d * d);
         m * scale
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::slope::SlopeFamily;
+
+    fn facets() -> Vec<Facet> {
+        let gauss = SlopeDistribution::new(SlopeFamily::Gaussian, 0.3).unwrap();
+        let expo = SlopeDistribution::new(SlopeFamily::Exponential, 0.2).unwrap();
+        vec![
+            Facet::new(1.5, 0.0, gauss),
+            Facet::new(1.05, 0.0, gauss),
+            Facet::new(1.6, 0.4, expo),
+            Facet::new(0.7, 0.0, gauss),
+            Facet::new(0.2, 3.5, expo),
+        ]
+    }
+
+    /// Largest element difference relative to the largest element of `b`.
+    fn relative_difference(a: &Mueller, b: &Mueller) -> f64 {
+        (a - b).abs().max() / b.abs().max().max(1e-300)
+    }
+
+    #[test]
+    fn closed_form_reflection_equals_the_construction_from_basis_vectors() {
+        let mut state = 0x5851_f42d_4c95_7f2d_u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let mut geometries: Vec<Geometry> = (0..20_000)
+            .map(|_| Geometry {
+                theta_i: uniform() * 1.55,
+                theta_s: uniform() * 1.55,
+                phi_s: (uniform() - 0.5) * 4.0 * std::f64::consts::PI,
+            })
+            .collect();
+        // Near retro-reflection (the two rotations nearly cancel), near the specular
+        // direction, at normal incidence and at grazing angles.
+        for t in [1e-9, 0.2, 0.9, 1.4] {
+            for d in [1e-13, 1e-10, 1e-7, 1e-4] {
+                for (ts, ps) in [
+                    (t, std::f64::consts::PI - d),
+                    (t + d, std::f64::consts::PI + d),
+                    (t + d, 0.0),
+                    (t, d),
+                ] {
+                    geometries.push(Geometry {
+                        theta_i: t,
+                        theta_s: ts,
+                        phi_s: ps,
+                    });
+                }
+            }
+            geometries.push(Geometry {
+                theta_i: 0.0,
+                theta_s: t,
+                phi_s: 2.0,
+            });
+            geometries.push(Geometry {
+                theta_i: t,
+                theta_s: half_pi - 1e-9,
+                phi_s: 1.0,
+            });
+        }
+        for f in facets() {
+            for g in &geometries {
+                let (fast, slow) = (f.reflection(g), f.reflection_by_projections(g));
+                let e = relative_difference(&fast, &slow);
+                assert!(
+                    e < 1e-12 || slow.abs().max() < 1e-250,
+                    "n = {}, {g:?}: relative difference {e:e}\n{fast}\n{slow}",
+                    f.index()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn nearly_index_matched_facet_reflection_keeps_full_precision() {
+        // n = 1.000001: the Fresnel amplitudes are ~1e-7 and come from n² − 1; the first
+        // row evaluated in 40-digit arithmetic from the definitions (the basis-vector
+        // construction in double precision is off by 2e-10 here).
+        let f = Facet::new(
+            1.000001,
+            0.0,
+            SlopeDistribution::new(SlopeFamily::Gaussian, 0.3).unwrap(),
+        );
+        let g = Geometry {
+            theta_i: 0.7531718730710931,
+            theta_s: 0.2243389890342347,
+            phi_s: 1.0929036541199537,
+        };
+        let m = f.reflection(&g);
+        let exact = [
+            9.818_861_737_805_929e-14,
+            3.553_546_676_607_057e-14,
+            -2.038_136_747_978_980e-14,
+        ];
+        for (c, e) in exact.iter().enumerate() {
+            assert!(
+                (m[(0, c)] - e).abs() < 1e-14 * exact[0],
+                "m0{c} = {} vs {e}",
+                m[(0, c)]
+            );
+        }
+    }
+
+    #[test]
+    fn index_matched_facets_reflect_nothing() {
+        let f = Facet::new(
+            1.0,
+            0.0,
+            SlopeDistribution::new(SlopeFamily::Gaussian, 0.3).unwrap(),
+        );
+        for (ti, ts, ps) in [(0.3, 0.5, 2.0), (1.5, 1.4, -0.2), (0.0, 0.9, 3.0)] {
+            let g = Geometry {
+                theta_i: ti,
+                theta_s: ts,
+                phi_s: ps,
+            };
+            assert_eq!(f.reflection(&g), Mueller::zeros(), "{g:?}");
+        }
+    }
+
+    #[test]
+    fn degenerate_geometries_fall_back_to_the_basis_vector_construction() {
+        let f = &facets()[0];
+        // Exact retro-reflection and a scattered ray at the pole.
+        for g in [
+            Geometry {
+                theta_i: 0.4,
+                theta_s: 0.4,
+                phi_s: std::f64::consts::PI,
+            },
+            Geometry {
+                theta_i: 0.4,
+                theta_s: 0.0,
+                phi_s: 0.3,
+            },
+            Geometry {
+                theta_i: 0.0,
+                theta_s: 0.0,
+                phi_s: 0.0,
+            },
+        ] {
+            assert_eq!(f.reflection(&g), f.reflection_by_projections(&g), "{g:?}");
+        }
     }
 }
