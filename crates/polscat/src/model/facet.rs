@@ -325,9 +325,8 @@ impl Facet {
     #[inline]
     pub fn transmission(&self, g: &Geometry) -> Mueller {
         let n = self.n.re;
-        let (sin_i, cos_i) = g.theta_i.sin_cos();
-        let (sin_s, cos_s) = g.theta_s.sin_cos();
-        let (sin_p, cos_p) = g.phi_s.sin_cos();
+        let ((sin_i, cos_i), (sin_s, cos_s)) = sin_cos_pair(g.theta_i, g.theta_s);
+        let (sin_p, cos_p) = sin_cos(g.phi_s);
         let k_i = Vec3::new(sin_i, 0.0, -cos_i);
         let k_t = Vec3::new(sin_s * cos_p, sin_s * sin_p, -cos_s);
         let mut h = k_i - k_t * n;
