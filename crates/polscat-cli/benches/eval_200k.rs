@@ -4,7 +4,8 @@
 //! `cargo bench -p polscat-cli --bench eval_200k` builds the release binary, writes the
 //! geometry file and the models into a temporary directory, and runs each model `RUNS`
 //! times with stdout to a file, reporting the best and median wall time and the CPU time
-//! (user + system, all threads) of the median run.
+//! (user + system, all threads) of the median run. `POLSCAT_EVAL_BIN=PATH` times another
+//! build of `polscat` instead (for a before/after comparison under the same load).
 
 use std::io::Write;
 use std::process::{Command, Stdio};
@@ -61,7 +62,10 @@ fn main() {
     let smoke = !args.iter().any(|a| a == "--bench");
     let (rows, runs) = if smoke { (TEST_ROWS, 1) } else { (ROWS, RUNS) };
     let filter: Vec<String> = args.into_iter().filter(|a| !a.starts_with("--")).collect();
-    let exe = env!("CARGO_BIN_EXE_polscat");
+    // POLSCAT_EVAL_BIN runs another build of the program (a before/after comparison on
+    // the same machine load).
+    let exe = std::env::var("POLSCAT_EVAL_BIN")
+        .unwrap_or_else(|_| env!("CARGO_BIN_EXE_polscat").to_string());
     let dir = tempfile::tempdir().unwrap();
     let geometry = dir.path().join("geometry.csv");
     write_geometry(&geometry, rows);
@@ -81,7 +85,7 @@ fn main() {
                 let out = std::fs::File::create(&out_path).unwrap();
                 let cpu0 = children_cpu();
                 let t0 = Instant::now();
-                let status = Command::new(exe)
+                let status = Command::new(&exe)
                     .arg("eval")
                     .arg(&model)
                     .arg("--geometry")

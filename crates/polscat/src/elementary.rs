@@ -26,8 +26,7 @@ const FAST_LIMIT: f64 = 1e5;
 /// `(sin x, cos x)`, equal to `f64::sin_cos` to a few ulp.
 #[inline]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    // `!(a <= b)` also sends NaN to the platform function.
-    if !(x.abs() <= FAST_LIMIT) {
+    if x.is_nan() || x.abs() > FAST_LIMIT {
         return x.sin_cos();
     }
     let t = x * std::f64::consts::FRAC_2_PI + ROUNDER;
