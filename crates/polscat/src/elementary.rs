@@ -65,7 +65,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 /// `(sin_cos(a), sin_cos(b))` computed together, both lanes of an SSE2 register (part of
 /// the x86-64 baseline, so no CPU feature is assumed): the same operations as [`sin_cos`]
 /// and so bit-for-bit the same results, for about the price of one.
-#[inline]
+#[inline(always)]
 pub(crate) fn sin_cos_pair(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -82,7 +82,7 @@ mod sse2 {
     use std::arch::x86_64::*;
 
     /// Two lanes of [`super::sin_cos`] for `|a|, |b| ≤ FAST_LIMIT`.
-    #[inline]
+    #[inline(always)]
     pub(super) fn sin_cos_pair(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
         // SAFETY: these intrinsics need only SSE2, which every x86-64 processor has (it
         // is enabled for the target by default); none of them touches memory.
