@@ -23,6 +23,7 @@
 
 pub mod config;
 pub mod data;
+mod elementary;
 pub mod fit;
 pub mod geometry;
 pub mod integrate;

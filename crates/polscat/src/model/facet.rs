@@ -1,6 +1,7 @@
 //! Facet scattering by the rough exposed surface: reflection (THEORY.md Sec. 7) and
 //! transmission (Sec. 8).
 
+use crate::elementary::{sin_cos, sin_cos_pair};
 use crate::geometry::{Geometry, Mode};
 use crate::polar::fresnel::{reflection_real, transmission_real};
 use crate::polar::{
@@ -109,6 +110,102 @@ pub(crate) fn facet_jones(
     Jones::from_fn(|r, c| a_s * a[(r, c)] + a_p * b[(r, c)])
 }
 
+/// The Stokes rotations between the global s/p bases of `k_i = (sin θi, 0, −cos θi)` and
+/// the reflected `k₂ = (sin θ₂ cos φ, sin θ₂ sin φ, cos θ₂)` and the local basis
+/// `ŝ_l ∥ k_i × k₂` of the facet that joins them (THEORY.md Sec. 7), as
+/// `[cos 2χ_i, sin 2χ_i, cos 2χ₂, sin 2χ₂]`; `None` where they are undefined (see below).
+///
+/// The local basis is a rotation of each global one about its ray: `ŝ_l = cos χ ŝ +
+/// sin χ p̂`. With `c = k_i × k₂`, `c·ŝ_i = cos θi sin θ₂ cos φ + sin θi cos θ₂`,
+/// `c·p̂_i = −sin θ₂ sin φ`, `c·ŝ₂ = cos θi sin θ₂ + sin θi cos θ₂ cos φ`,
+/// `c·p̂₂ = −sin θi sin φ` (from `ŝ = (sin φ, −cos φ, 0)`, `p̂ = (z cos φ, z sin φ,
+/// −sin θ)`); the double angles follow without normalizing `c`: `cos 2χ = (x² − y²)/(x² +
+/// y²)`, `sin 2χ = 2xy/(x² + y²)`, unchanged when `x` and `y` are scaled alike. The
+/// scattered ray's rotation enters as its inverse, `R₂ = [[cos χ₂, −sin χ₂], [sin χ₂,
+/// cos χ₂]]`, hence the sign of its `sin 2χ`.
+///
+/// On the backward side (`cos φ < 0`) the two `x` cancel near retro-reflection, where
+/// `c → 0` and `M` depends on the small difference of the two rotations. There they are
+/// written as `±d + (·)(1 + cos φ)` with the one rounded `d = sin(θi − θ₂)` shared, and
+/// `1 + cos φ = sin²φ/(1 − cos φ)`, all scaled by `1 − cos φ`.
+///
+/// `None` when the second ray is at the pole (`sin θ₂ ≤ 1e-12`, where
+/// [`SpBasis::of_angles`] defers to the `k ∥ ẑ` convention) or the rays are parallel,
+/// `|k_i × n̂| ≤ 1e-12` as in [`local_s`] (`|k_i × n̂|² = |c|²/|h|²`, `len2 = |h|²`).
+#[inline]
+pub(crate) fn local_rotations(
+    (sin_i, cos_i): (f64, f64),
+    (sin_2, cos_2): (f64, f64),
+    (sin_p, cos_p): (f64, f64),
+    len2: f64,
+) -> Option<[f64; 4]> {
+    let (x_i, y_i, x_2, y_2, w) = if cos_p >= 0.0 {
+        (
+            cos_i * sin_2 * cos_p + sin_i * cos_2,
+            -sin_2 * sin_p,
+            cos_i * sin_2 + sin_i * cos_2 * cos_p,
+            -sin_i * sin_p,
+            1.0,
+        )
+    } else {
+        let w = 1.0 - cos_p;
+        let d = (sin_i * cos_2 - cos_i * sin_2) * w;
+        let e = sin_p * sin_p;
+        (
+            d + cos_i * sin_2 * e,
+            -sin_2 * sin_p * w,
+            sin_i * cos_2 * e - d,
+            -sin_i * sin_p * w,
+            w,
+        )
+    };
+    let (l_i, l_2) = (x_i * x_i + y_i * y_i, x_2 * x_2 + y_2 * y_2);
+    if !(sin_2 > 1e-12 && l_i > 1e-24 * len2 * (w * w) && l_2 > 0.0) {
+        return None;
+    }
+    // One division for both normalizations.
+    let inv = 1.0 / (l_i * l_2);
+    let (inv_i, inv_2) = (inv * l_2, inv * l_i);
+    Some([
+        (x_i * x_i - y_i * y_i) * inv_i,
+        2.0 * x_i * y_i * inv_i,
+        (x_2 * x_2 - y_2 * y_2) * inv_2,
+        -2.0 * x_2 * y_2 * inv_2,
+    ])
+}
+
+/// `M(R₂) · D · M(R_i)` for the Mueller matrix `D` of `diag(r_s, r_p)`,
+/// `D = [[a, b, 0, 0], [b, a, 0, 0], [0, 0, Re z, Im z], [0, 0, −Im z, Re z]]` with
+/// `a = ½(|r_s|² + |r_p|²)`, `b = ½(|r_s|² − |r_p|²)`, `z = r_s r_p*`, and the Stokes
+/// rotations `M(R) = [[1, 0, 0, 0], [0, C, S, 0], [0, −S, C, 0], [0, 0, 0, 1]]` of
+/// [`local_rotations`].
+#[inline]
+pub(crate) fn rotated_diagonal(a: f64, b: f64, z: Complex, rot: &[f64; 4]) -> Mueller {
+    let [ci, si, c2, s2] = *rot;
+    let (zr, zi) = (z.re, z.im);
+    // Rows 1 and 2 of D M(R_i), before the outgoing rotation mixes them.
+    let (r1_1, r1_2) = (a * ci, a * si);
+    let (r2_1, r2_2) = (-zr * si, zr * ci);
+    Mueller::new(
+        a,
+        b * ci,
+        b * si,
+        0.0,
+        c2 * b,
+        c2 * r1_1 + s2 * r2_1,
+        c2 * r1_2 + s2 * r2_2,
+        s2 * zi,
+        -s2 * b,
+        c2 * r2_1 - s2 * r1_1,
+        c2 * r2_2 - s2 * r1_2,
+        c2 * zi,
+        0.0,
+        zi * si,
+        -zi * ci,
+        zr,
+    )
+}
+
 impl Facet {
     /// A facet model of index `n + ik` and the given slopes. Validation of the ranges is
     /// done by the model-file reader; here `n` must have a positive real part and `k ≥ 0`.
@@ -139,10 +236,64 @@ impl Facet {
     }
 
     /// `F = P(ζ) / (4 cos⁴θn cos θi cos θs) · M(J)` (THEORY.md Sec. 7).
+    ///
+    /// `J = R_s diag(r_s, r_p) R_i`, with `R_i`, `R_s` the rotations from the global s/p
+    /// bases of the two rays to the local basis of the facet; so
+    /// `M(J) = M(R_s) M(diag(r_s, r_p)) M(R_i)` is formed in closed form
+    /// ([`local_rotations`], [`rotated_diagonal`]), with no vectors, cross products or
+    /// square roots for the bases.
     #[inline]
     pub fn reflection(&self, g: &Geometry) -> Mueller {
-        // The directions of Geometry::k_incident and k_scattered, keeping the sines and
-        // cosines for the bases.
+        let ((sin_i, cos_i), (sin_s, cos_s)) = sin_cos_pair(g.theta_i, g.theta_s);
+        let (sin_p, cos_p) = sin_cos(g.phi_s);
+        // h = k_s − k_i, the unnormalized facet normal.
+        let (hx, hy, hz) = (sin_s * cos_p - sin_i, sin_s * sin_p, cos_s + cos_i);
+        let len2 = hx * hx + hy * hy + hz * hz;
+        let rot = match local_rotations((sin_i, cos_i), (sin_s, cos_s), (sin_p, cos_p), len2) {
+            Some(rot) if hz > 0.0 => rot,
+            _ => return self.reflection_by_projections(g),
+        };
+        // 1/h_z² and 1/(4 cos θi cos θs) from one division.
+        let inv = 1.0 / (hz * hz * (4.0 * cos_i * cos_s));
+        let inv_hz2 = inv * (4.0 * cos_i * cos_s);
+        let tan2 = (hx * hx + hy * hy) * inv_hz2;
+        let density = self.slopes.density_of_tan2(tan2);
+        // |k_s − k_i| = 2 cos ι for unit k_i and its mirror image k_s.
+        let cos2_iota = (0.25 * len2).min(1.0);
+        let (rs2, rp2, z) = if self.n.im == 0.0 && self.n.re >= 1.0 {
+            // No absorption and no total reflection: real amplitudes,
+            // r_s = (cos ι − w)/(cos ι + w), r_p = (n² cos ι − w)/(n² cos ι + w) with
+            // w = n cos ι_t = sqrt(n² − 1 + cos²ι); both square roots start from cos²ι.
+            // The numerators, rationalized, carry the factor n² − 1 = (n − 1)(n + 1)
+            // (accurate for n near 1): cos ι − w = −(n² − 1)/(cos ι + w),
+            // n² cos ι − w = (n² − 1)((n² + 1) cos²ι − 1)/(n² cos ι + w); the two
+            // quotients share one division.
+            let n = self.n.re;
+            let (n2, m) = (n * n, (n - 1.0) * (n + 1.0));
+            let ci = cos2_iota.sqrt();
+            let w = (m + cos2_iota).sqrt();
+            let (ds, dp) = (ci + w, n2 * ci + w);
+            let (ds2, dp2) = (ds * ds, dp * dp);
+            let inv_d = m / (ds2 * dp2);
+            let r_s = -dp2 * inv_d;
+            let r_p = ((n2 + 1.0) * cos2_iota - 1.0) * ds2 * inv_d;
+            (r_s * r_s, r_p * r_p, Complex::new(r_s * r_p, 0.0))
+        } else {
+            let fr = fresnel_coefficients(cos2_iota.sqrt(), self.n);
+            (fr.r_s.norm_sqr(), fr.r_p.norm_sqr(), fr.r_s * fr.r_p.conj())
+        };
+        // P/(4 cos⁴θn cos θi cos θs) with 1/cos⁴θn = (|h|²/h_z²)².
+        let scale = density * (len2 * len2) * (inv_hz2 * inv);
+        let half = 0.5 * scale;
+        rotated_diagonal(half * (rs2 + rp2), half * (rs2 - rp2), z * scale, &rot)
+    }
+
+    /// [`Facet::reflection`] built from the local basis vectors ([`facet_projections`]),
+    /// for the geometries where the closed form's rotations are undefined: the scattered
+    /// ray at the pole (its basis follows the `k ∥ ẑ` convention) or retro-reflection
+    /// (`k_s = −k_i`, where any local basis serves).
+    #[cold]
+    fn reflection_by_projections(&self, g: &Geometry) -> Mueller {
         let (sin_i, cos_i) = g.theta_i.sin_cos();
         let (sin_s, cos_s) = g.theta_s.sin_cos();
         let (sin_p, cos_p) = g.phi_s.sin_cos();
@@ -155,7 +306,6 @@ impl Facet {
         let b_i = SpBasis::of_angles(sin_i, 0.0, 1.0, &k_i);
         let b_s = SpBasis::of_angles(sin_s, sin_p, cos_p, &k_s);
         let m = if self.n.im == 0.0 && self.n.re >= 1.0 {
-            // No absorption and no total reflection: a real Jones matrix.
             let (r_s, r_p) = reflection_real(facet.cos_iota, self.n.re);
             let (a, b) = facet_projections(&k_i, &b_i, &k_s, &b_s, &normal);
             mueller_of_real_jones(&(a * r_s + b * r_p))
@@ -175,9 +325,8 @@ impl Facet {
     #[inline]
     pub fn transmission(&self, g: &Geometry) -> Mueller {
         let n = self.n.re;
-        let (sin_i, cos_i) = g.theta_i.sin_cos();
-        let (sin_s, cos_s) = g.theta_s.sin_cos();
-        let (sin_p, cos_p) = g.phi_s.sin_cos();
+        let ((sin_i, cos_i), (sin_s, cos_s)) = sin_cos_pair(g.theta_i, g.theta_s);
+        let (sin_p, cos_p) = sin_cos(g.phi_s);
         let k_i = Vec3::new(sin_i, 0.0, -cos_i);
         let k_t = Vec3::new(sin_s * cos_p, sin_s * sin_p, -cos_s);
         let mut h = k_i - k_t * n;
@@ -207,5 +356,158 @@ impl Facet {
         let scale = self.slopes.density_of_tan2(tan2) * n * n * n * cos_it * cos_it
             / (cn * cn * cn * cn * cos_i * cos_s * d * d);
         m * scale
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::slope::SlopeFamily;
+
+    fn facets() -> Vec<Facet> {
+        let gauss = SlopeDistribution::new(SlopeFamily::Gaussian, 0.3).unwrap();
+        let expo = SlopeDistribution::new(SlopeFamily::Exponential, 0.2).unwrap();
+        vec![
+            Facet::new(1.5, 0.0, gauss),
+            Facet::new(1.05, 0.0, gauss),
+            Facet::new(1.6, 0.4, expo),
+            Facet::new(0.7, 0.0, gauss),
+            Facet::new(0.2, 3.5, expo),
+        ]
+    }
+
+    /// Largest element difference relative to the largest element of `b`.
+    fn relative_difference(a: &Mueller, b: &Mueller) -> f64 {
+        (a - b).abs().max() / b.abs().max().max(1e-300)
+    }
+
+    #[test]
+    fn closed_form_reflection_equals_the_construction_from_basis_vectors() {
+        let mut state = 0x5851_f42d_4c95_7f2d_u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let mut geometries: Vec<Geometry> = (0..20_000)
+            .map(|_| Geometry {
+                theta_i: uniform() * 1.55,
+                theta_s: uniform() * 1.55,
+                phi_s: (uniform() - 0.5) * 4.0 * std::f64::consts::PI,
+            })
+            .collect();
+        // Near retro-reflection (the two rotations nearly cancel), near the specular
+        // direction, at normal incidence and at grazing angles.
+        for t in [1e-9, 0.2, 0.9, 1.4] {
+            for d in [1e-13, 1e-10, 1e-7, 1e-4] {
+                for (ts, ps) in [
+                    (t, std::f64::consts::PI - d),
+                    (t + d, std::f64::consts::PI + d),
+                    (t + d, 0.0),
+                    (t, d),
+                ] {
+                    geometries.push(Geometry {
+                        theta_i: t,
+                        theta_s: ts,
+                        phi_s: ps,
+                    });
+                }
+            }
+            geometries.push(Geometry {
+                theta_i: 0.0,
+                theta_s: t,
+                phi_s: 2.0,
+            });
+            geometries.push(Geometry {
+                theta_i: t,
+                theta_s: half_pi - 1e-9,
+                phi_s: 1.0,
+            });
+        }
+        for f in facets() {
+            for g in &geometries {
+                let (fast, slow) = (f.reflection(g), f.reflection_by_projections(g));
+                let e = relative_difference(&fast, &slow);
+                assert!(
+                    e < 1e-12 || slow.abs().max() < 1e-250,
+                    "n = {}, {g:?}: relative difference {e:e}\n{fast}\n{slow}",
+                    f.index()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn nearly_index_matched_facet_reflection_keeps_full_precision() {
+        // n = 1.000001: the Fresnel amplitudes are ~1e-7 and come from n² − 1; the first
+        // row evaluated in 40-digit arithmetic from the definitions (the basis-vector
+        // construction in double precision is off by 2e-10 here).
+        let f = Facet::new(
+            1.000001,
+            0.0,
+            SlopeDistribution::new(SlopeFamily::Gaussian, 0.3).unwrap(),
+        );
+        let g = Geometry {
+            theta_i: 0.7531718730710931,
+            theta_s: 0.2243389890342347,
+            phi_s: 1.0929036541199537,
+        };
+        let m = f.reflection(&g);
+        let exact = [
+            9.818_861_737_805_929e-14,
+            3.553_546_676_607_057e-14,
+            -2.038_136_747_978_98e-14,
+        ];
+        for (c, e) in exact.iter().enumerate() {
+            assert!(
+                (m[(0, c)] - e).abs() < 1e-14 * exact[0],
+                "m0{c} = {} vs {e}",
+                m[(0, c)]
+            );
+        }
+    }
+
+    #[test]
+    fn index_matched_facets_reflect_nothing() {
+        let f = Facet::new(
+            1.0,
+            0.0,
+            SlopeDistribution::new(SlopeFamily::Gaussian, 0.3).unwrap(),
+        );
+        for (ti, ts, ps) in [(0.3, 0.5, 2.0), (1.5, 1.4, -0.2), (0.0, 0.9, 3.0)] {
+            let g = Geometry {
+                theta_i: ti,
+                theta_s: ts,
+                phi_s: ps,
+            };
+            assert_eq!(f.reflection(&g), Mueller::zeros(), "{g:?}");
+        }
+    }
+
+    #[test]
+    fn degenerate_geometries_fall_back_to_the_basis_vector_construction() {
+        let f = &facets()[0];
+        // Exact retro-reflection and a scattered ray at the pole.
+        for g in [
+            Geometry {
+                theta_i: 0.4,
+                theta_s: 0.4,
+                phi_s: std::f64::consts::PI,
+            },
+            Geometry {
+                theta_i: 0.4,
+                theta_s: 0.0,
+                phi_s: 0.3,
+            },
+            Geometry {
+                theta_i: 0.0,
+                theta_s: 0.0,
+                phi_s: 0.0,
+            },
+        ] {
+            assert_eq!(f.reflection(&g), f.reflection_by_projections(&g), "{g:?}");
+        }
     }
 }

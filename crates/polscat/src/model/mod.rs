@@ -107,6 +107,20 @@ impl Component {
         }
     }
 
+    /// The Mueller matrix (sr⁻¹) at one geometry in a supported mode: the exact value, or
+    /// for a Monte Carlo component its estimate.
+    #[inline]
+    pub fn mueller(&self, g: &Geometry, mode: Mode) -> Mueller {
+        match self {
+            Component::Facet(f) => f.mueller(g, mode),
+            Component::SingleScatter(s) => s.mueller(g),
+            Component::Diffuse(d) => d.mueller(g),
+            Component::Lambertian(l) => l.mueller(),
+            Component::MaxwellBeard(m) => m.mueller(g),
+            Component::RoughSubsurface(r) => r.estimate(g).value,
+        }
+    }
+
     /// The estimate at one geometry in a supported mode.
     // Always inlined, so that the zero standard errors of the closed-form components cost
     // nothing where only the value is used (`Model::mueller`).
@@ -217,7 +231,15 @@ impl Model {
     #[inline]
     pub fn mueller(&self, g: &Geometry) -> Mueller {
         match self.components.as_slice() {
-            [one] => one.component.estimate(g, self.mode).value * one.weight,
+            [one] => {
+                let mut m = one.component.mueller(g, self.mode);
+                // A single component usually has weight 1; scaling in place lets the
+                // component write straight into the result.
+                if one.weight != 1.0 {
+                    m *= one.weight;
+                }
+                m
+            }
             _ => self.estimate(g).value,
         }
     }
