@@ -214,7 +214,12 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
                     v.extend((0..16).map(|k| e.value[(k / 4, k % 4)]));
                     v.extend((0..16).map(|k| e.stderr[(k / 4, k % 4)]));
                 } else {
-                    let m = model.mueller(&rows[i].geometry);
+                    // Monte Carlo estimates were made above, in one batch; closed forms
+                    // are evaluated here, without standard errors.
+                    let m = match estimates.get(i) {
+                        Some(e) => e.value,
+                        None => model.mueller(&rows[i].geometry),
+                    };
                     v.extend((0..16).map(|k| m[(k / 4, k % 4)]));
                 }
             })
