@@ -259,13 +259,13 @@ fn quick_fit_of_facet_diffuse_to_ptfe_reproduces_the_committed_values() {
 }
 
 #[test]
-fn monte_carlo_fit_steps_over_ripples_that_stop_a_tiny_jacobian_step() {
-    // χ² of a Monte Carlo model with its seed held has small ripples (the facet sampler's
-    // accept/reject decisions change discretely with the parameters); a Jacobian step of
-    // 1e-5 (relative) follows them and stops in one. The step that `fit` uses for Monte
-    // Carlo models, MONTE_CARLO_DIFFERENCE_STEP, must reach lower. (Deterministic: the
-    // seed is the model file's. θi = 60° and 75°, 609 rows, 500 pairs: χ² 160 938 with
-    // the tiny step, 160 887 with the one used.)
+fn monte_carlo_fit_is_smooth_enough_that_small_and_large_difference_steps_agree() {
+    // With its seed held, a Monte Carlo model's χ² must be smooth in the parameters for
+    // Levenberg–Marquardt to work. The rejection sampler used before made it ripple: a
+    // Jacobian step of 1e-5 (relative) stopped in a ripple at χ² 160 938, the step `fit`
+    // uses for Monte Carlo models (MONTE_CARLO_DIFFERENCE_STEP) reached 160 887. The
+    // rejection-free quasi-random facet map moves smoothly with the slopes, so both steps
+    // now reach the same, lower minimum (θi = 60° and 75°, 609 rows, 500 pairs: 160 075).
     use polscat::fit::MONTE_CARLO_DIFFERENCE_STEP;
     let mut d = data();
     d.points.retain(|p| p.row.theta_i >= 60.0);
@@ -290,5 +290,6 @@ fn monte_carlo_fit_steps_over_ripples_that_stop_a_tiny_jacobian_step() {
         m.chi2
     };
     let (tiny, used) = (chi2(1e-5), chi2(MONTE_CARLO_DIFFERENCE_STEP));
-    assert!(used < tiny - 10.0, "{used} vs {tiny}");
+    assert!((used - tiny).abs() < 1.0, "{used} vs {tiny}");
+    assert!(used < 160_887.0 - 100.0, "{used}");
 }

@@ -415,8 +415,14 @@ impl ScanFit {
         Ok(out)
     }
 
-    /// The model's estimates at every point.
+    /// The model's estimates at every point: closed forms point by point in parallel;
+    /// Monte Carlo models as one batch, so that each incident side is drawn once per angle
+    /// of incidence rather than once per point (the numbers are the same either way).
     fn estimates(&self, model: &Model) -> Vec<Estimate> {
+        if model.is_monte_carlo() {
+            let geometries: Vec<_> = self.points.iter().map(|p| p.geometry).collect();
+            return model.estimate_many(&geometries);
+        }
         self.points
             .par_iter()
             .with_min_len(8)
