@@ -3,7 +3,7 @@
 use crate::output::{write_table, Format};
 use anyhow::{bail, Context};
 use polscat::data::{read_geometries, GeometryRow};
-use polscat::{load_model, Estimate, Mueller, Polarization, PolarizationParameters, Stokes};
+use polscat::{load_model, Polarization, PolarizationParameters, Stokes};
 use std::path::PathBuf;
 
 /// Arguments of `polscat eval`.
@@ -113,13 +113,6 @@ pub fn plan_geometries(
         .collect()
 }
 
-/// The scattered Stokes vector of incident light `s_in` and its standard error (elements
-/// of `F` taken as independent; [`polscat::Model::stokes_many`] does better for Monte
-/// Carlo models, and `eval` uses that for them).
-pub fn stokes_of(e: &Estimate, s_in: &Stokes) -> (Stokes, Stokes) {
-    e.stokes(s_in)
-}
-
 /// A progress bar on stderr for Monte Carlo evaluations of `len` geometries, shown only
 /// when stderr is a terminal (hidden otherwise, so pipes and logs stay clean).
 pub fn progress_bar(model: &polscat::Model, len: usize) -> indicatif::ProgressBar {
@@ -180,16 +173,12 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         Some(e) => *e,
         None => model.estimate(&rows[i].geometry),
     };
-    let stokes_at = |i: usize, s_in: &Stokes| match stokes.get(i) {
-        Some(s) => (s.value, s.stderr, s.covariance),
-        None => {
-            let (value, stderr) = stokes_of(&estimate(i), s_in);
-            (
-                value,
-                stderr,
-                Mueller::from_diagonal(&stderr.component_mul(&stderr)),
-            )
-        }
+    let stokes_at = |i: usize, s_in: &Stokes| {
+        let s = match stokes.get(i) {
+            Some(s) => *s,
+            None => estimate(i).stokes_estimate(s_in),
+        };
+        (s.value, s.stderr, s.covariance)
     };
 
     let mut columns: Vec<String> = ["theta_i", "theta_s", "phi_s"]

@@ -3,7 +3,7 @@
 //! against the signed scattering angle, one labelled curve per model and measured points
 //! with error bars; SVG or PNG. Also `polscat plot`, which draws it for model files.
 
-use crate::eval::{plan_geometries, stokes_of};
+use crate::eval::plan_geometries;
 use anyhow::{bail, Context};
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
@@ -1149,7 +1149,7 @@ pub fn data_points(
                 value: m,
                 stderr: se,
             };
-            let (s, s_se): (Stokes, Stokes) = stokes_of(&e, &polarization.stokes());
+            let (s, s_se): (Stokes, Stokes) = e.stokes(&polarization.stokes());
             let v = PolarizationParameters::of(&s);
             let ve = PolarizationParameters::stderr_of(&s, &s_se);
             let has_err = se.iter().any(|x| *x > 0.0);
@@ -1182,7 +1182,7 @@ pub fn scan_curve(
         .iter()
         .zip(rows)
         .map(|(e, r)| {
-            let (s, _) = stokes_of(e, s_in);
+            let (s, _) = e.stokes(s_in);
             (r.signed_theta_s(), PolarizationParameters::of(&s))
         })
         .collect();

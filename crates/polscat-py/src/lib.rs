@@ -288,24 +288,14 @@ impl Geometries {
 }
 
 /// The scattered Stokes vector, its standard error and covariance: from the batch
-/// estimate `st` where there is one (Monte Carlo models), else from the Mueller estimate
-/// (whose elements' errors are then independent).
+/// estimate `st` where there is one (Monte Carlo models), else from the Mueller estimate.
 fn stokes_of(
     e: &Estimate,
     st: Option<&StokesEstimate>,
     s_in: &Stokes,
 ) -> (Stokes, Stokes, polscat::Mueller) {
-    match st {
-        Some(st) => (st.value, st.stderr, st.covariance),
-        None => {
-            let (s, se) = e.stokes(s_in);
-            (
-                s,
-                se,
-                polscat::Mueller::from_diagonal(&se.component_mul(&se)),
-            )
-        }
-    }
+    let s = st.copied().unwrap_or_else(|| e.stokes_estimate(s_in));
+    (s.value, s.stderr, s.covariance)
 }
 
 /// The value array alone, or the pair (value, standard errors).

@@ -47,6 +47,18 @@ impl Estimate {
         let var = self.stderr.component_mul(&self.stderr) * s_in.component_mul(s_in);
         (s, var.map(f64::sqrt))
     }
+
+    /// [`Estimate::stokes`] as a [`StokesEstimate`], whose covariance is then diagonal (the
+    /// elements of `F` taken as independent). Monte Carlo models give the full covariance
+    /// through [`Model::stokes_many`].
+    pub fn stokes_estimate(&self, s_in: &Stokes) -> StokesEstimate {
+        let (value, stderr) = self.stokes(s_in);
+        StokesEstimate {
+            value,
+            stderr,
+            covariance: Mueller::from_diagonal(&stderr.component_mul(&stderr)),
+        }
+    }
 }
 
 /// An ideal depolarizing Lambertian reflector: `F = ρ/π · D`.
