@@ -480,25 +480,20 @@ pub fn unit_circle(u: f64) -> (f64, f64) {
         1.0 / 132.0,
         1.0 / 182.0,
     ];
-    let mut sin_x = 1.0 - x2 * S[5];
-    let mut k_s = 4;
-    loop {
-        sin_x = 1.0 - x2 * S[k_s] * sin_x;
-        if k_s == 0 {
-            break;
-        }
-        k_s -= 1;
-    }
-    let sin_x = x * sin_x;
-    let mut cos_x = 1.0 - x2 * C[6];
-    let mut k_c = 5;
-    loop {
-        cos_x = 1.0 - x2 * C[k_c] * cos_x;
-        if k_c == 0 {
-            break;
-        }
-        k_c -= 1;
-    }
+    // Horner's scheme, written out (a loop here is not unrolled by the compiler).
+    let sin_x = 1.0 - x2 * S[5];
+    let sin_x = 1.0 - x2 * S[4] * sin_x;
+    let sin_x = 1.0 - x2 * S[3] * sin_x;
+    let sin_x = 1.0 - x2 * S[2] * sin_x;
+    let sin_x = 1.0 - x2 * S[1] * sin_x;
+    let sin_x = x * (1.0 - x2 * S[0] * sin_x);
+    let cos_x = 1.0 - x2 * C[6];
+    let cos_x = 1.0 - x2 * C[5] * cos_x;
+    let cos_x = 1.0 - x2 * C[4] * cos_x;
+    let cos_x = 1.0 - x2 * C[3] * cos_x;
+    let cos_x = 1.0 - x2 * C[2] * cos_x;
+    let cos_x = 1.0 - x2 * C[1] * cos_x;
+    let cos_x = 1.0 - x2 * C[0] * cos_x;
     let (c, s) = SECTORS[k];
     (c * cos_x - s * sin_x, s * cos_x + c * sin_x)
 }
