@@ -47,11 +47,11 @@
 //!   exact by rejection), with the error from their sample variance;
 //!   [`Sampling::Kronecker`] is the earlier quasi-random scheme, kept for comparison.
 
-use super::facet::facet_jones;
+use super::facet::facet_projections;
 use super::Estimate;
 use crate::geometry::{Geometry, Mode};
 use crate::phase::{PhaseFunction, PhaseKind};
-use crate::polar::{internal_diffuse_reflectance, Complex, Mueller, SpBasis, Stokes, Vec3};
+use crate::polar::{internal_diffuse_reflectance, Mueller, SpBasis, Stokes, Vec3};
 use crate::slope::{normal_of_tilt, SlopeDistribution, SmoothVisibleSlopes, VisibleSlopes};
 use nalgebra::Matrix4;
 use rand::Rng;
@@ -66,6 +66,8 @@ pub const MAX_SAMPLES: usize = 2_000_000;
 /// hold more points each, which the scrambled nets integrate better (16 against 32: twice
 /// lower variance at 5000 pairs), but give a noisier error estimate (15 degrees of freedom).
 const REPLICATES: usize = 16;
+// A power of two, so that the replicate of pair `i` is `i & (R − 1)`.
+const _: () = assert!(REPLICATES.is_power_of_two());
 
 /// Steps of the Kronecker sequence in 10 dimensions, `1/φ^k` (`φ` the positive root of
 /// `x¹¹ = x + 1`, the generalized golden ratio of dimension 10): dimensions 0–4 drive the
@@ -321,9 +323,25 @@ fn power_amplitudes(cos_i: f64, cos_t: f64, n: f64) -> (f64, f64) {
     (num / (cos_i + n * cos_t), num / (n * cos_i + cos_t))
 }
 
+/// The power-normalized Jones matrix `a_s A + a_p B` of a crossing from the facet's
+/// projections `(A, B)` ([`facet_projections`]) and real amplitudes.
 #[inline]
-fn real_part(j: &crate::polar::Jones) -> RealJones {
-    [j[(0, 0)].re, j[(0, 1)].re, j[(1, 0)].re, j[(1, 1)].re]
+fn crossing_jones(
+    k1: &Vec3,
+    b1: &SpBasis,
+    k2: &Vec3,
+    b2: &SpBasis,
+    normal: &Vec3,
+    a_s: f64,
+    a_p: f64,
+) -> RealJones {
+    let (a, b) = facet_projections(k1, b1, k2, b2, normal);
+    [
+        a_s * a[(0, 0)] + a_p * b[(0, 0)],
+        a_s * a[(0, 1)] + a_p * b[(0, 1)],
+        a_s * a[(1, 0)] + a_p * b[(1, 0)],
+        a_s * a[(1, 1)] + a_p * b[(1, 1)],
+    ]
 }
 
 /// The incident side of one angle of incidence: the crossings of `samples` incident rays,
@@ -512,15 +530,7 @@ impl RoughSubsurface {
                 }
                 let b_t = SpBasis::of(&k_t);
                 let (a_s, a_p) = power_amplitudes(cos_i, cos_t, n);
-                let jones = real_part(&facet_jones(
-                    &k_i,
-                    &b_i,
-                    &k_t,
-                    &b_t,
-                    &normal,
-                    Complex::new(a_s, 0.0),
-                    Complex::new(a_p, 0.0),
-                ));
+                let jones = crossing_jones(&k_i, &b_i, &k_t, &b_t, &normal, a_s, a_p);
                 // First row of M(J): ½(a²+b²+c²+d²), ½(a²−b²+c²−d²), ab+cd.
                 let [a, b, c, d] = jones;
                 let intensity = [
@@ -568,15 +578,7 @@ impl RoughSubsurface {
         // Binder → air with the air-side coefficients and factor n cos ι_b / cos ι_a: the
         // same power-normalized amplitudes as the way in (THEORY.md Sec. 9, step 3).
         let (a_s, a_p) = power_amplitudes(cos_a, cos_b, n);
-        let jones = real_part(&facet_jones(
-            &k_in,
-            &b_in,
-            k_s,
-            b_s,
-            &normal,
-            Complex::new(a_s, 0.0),
-            Complex::new(a_p, 0.0),
-        ));
+        let jones = crossing_jones(&k_in, &b_in, k_s, b_s, &normal, a_s, a_p);
         // First column of M(J): ½(a²+b²+c²+d²), ½(a²+b²−c²−d²), ac+bd.
         let [a, b, c, d] = jones;
         let intensity = [
@@ -836,7 +838,7 @@ impl RoughSubsurface {
         let mut cross = Matrix4::<f64>::zeros();
         self.for_each_pair(side, g, |index, b| {
             let v = stokes(b);
-            sums[index % r] += v;
+            sums[index & (r - 1)] += v;
             if r == 1 {
                 cross += v * v.transpose();
             }
@@ -882,7 +884,7 @@ impl RoughSubsurface {
         let mut sums = vec![[0.0; K]; r];
         self.for_each_pair(side, g, |index, b| {
             let v = f(b);
-            let acc = &mut sums[index % r];
+            let acc = &mut sums[index & (r - 1)];
             for k in 0..K {
                 acc[k] += v[k];
             }
@@ -914,6 +916,7 @@ impl RoughSubsurface {
 mod tests {
     use super::*;
     use crate::phase::HenyeyGreenstein;
+    use crate::polar::Complex;
     use crate::polar::{mueller_of_jones, Jones};
     use crate::slope::SlopeFamily;
 
