@@ -2,7 +2,7 @@
 //! `rough-subsurface` model on the CARC parameters: `θi = 60°`, the in-plane scan
 //! `θs = −89° … 89°` by 1° with the given sampling and number of pairs, on one thread.
 //!
-//!     cargo run --release -p polscat --example mc_cost [sobol|kronecker|independent] [PAIRS]
+//!     cargo run --release -p polscat --example mc_cost [sobol|independent] [PAIRS]
 
 use polscat::config::parse_model;
 use polscat::model::Sampling;
@@ -11,7 +11,6 @@ use polscat::{Component, Geometry};
 fn main() {
     let mut args = std::env::args().skip(1);
     let sampling = match args.next().as_deref() {
-        Some("kronecker") => Sampling::Kronecker,
         Some("independent") => Sampling::Independent,
         _ => Sampling::Sobol,
     };

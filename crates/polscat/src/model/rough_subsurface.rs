@@ -34,18 +34,19 @@
 //!   an incident-side and an exit-side term, which quasi-random points integrate far
 //!   better than independent ones — provided the map from uniforms to facets is smooth,
 //!   which rejection sampling is not. So each facet is drawn from two uniforms by the
-//!   rejection-free map of [`SmoothVisibleSlopes`] (radius by inverting a tabulated radial
-//!   law, azimuth by inverting its exact distribution function) and carries the map's
-//!   importance weight, which keeps every estimate exactly unbiased. The four uniforms of
+//!   rejection-free map of [`SmoothVisibleSlopes`] (the slope along the ray's azimuth from
+//!   a per-direction table of its marginal law, the slope across it from a universal table
+//!   of its conditional law) and carries the map's importance weight, which keeps every
+//!   estimate exactly unbiased. The four uniforms of
 //!   a pair are one point of Sobol's sequence (dimensions 0–1 the incident facet, 2–3 the
 //!   exit facet), Owen-scrambled independently in each of 16 replicates; pair `i` is point
 //!   `i / 16` of replicate `i mod 16`. The standard error is that of the mean of the 16
-//!   independent replicates. On the CARC parameters this gives 43× (polarized phase
-//!   function) and 13× (`hg`) lower variance than independent pairs at 5000 pairs. In the
+//!   independent replicates. On the CARC parameters this gives ≈ 90× (polarized phase
+//!   function) and ≈ 20× (`hg`) lower variance than independent pairs at 5000 pairs; the
+//!   nets are complete, and best, when the pairs are 16 times a power of two. In the
 //!   plane of incidence each pair is also averaged with its mirror image.
 //!   [`RoughSubsurface::with_qmc`]`(false)` gives plain independent pairs (each facet
-//!   exact by rejection), with the error from their sample variance;
-//!   [`Sampling::Kronecker`] is the earlier quasi-random scheme, kept for comparison.
+//!   exact by rejection), with the error from their sample variance.
 
 use super::facet::facet_projections;
 use super::Estimate;
@@ -68,38 +69,6 @@ pub const MAX_SAMPLES: usize = 2_000_000;
 const REPLICATES: usize = 16;
 // A power of two, so that the replicate of pair `i` is `i & (R − 1)`.
 const _: () = assert!(REPLICATES.is_power_of_two());
-
-/// Steps of the Kronecker sequence in 10 dimensions, `1/φ^k` (`φ` the positive root of
-/// `x¹¹ = x + 1`, the generalized golden ratio of dimension 10): dimensions 0–4 drive the
-/// incident facet (four for the first proposal, one for its acceptance), 5–9 the exit
-/// facet.
-const KRONECKER: [f64; 10] = kronecker_steps();
-
-const fn kronecker_steps() -> [f64; 10] {
-    // φ by Newton iteration on x¹¹ − x − 1 (const-evaluable: only + − × ÷).
-    let mut x = 1.1_f64;
-    let mut i = 0;
-    while i < 60 {
-        let mut p = 1.0;
-        let mut j = 0;
-        while j < 10 {
-            p *= x;
-            j += 1;
-        }
-        // f = x¹¹ − x − 1, f' = 11x¹⁰ − 1
-        x -= (p * x - x - 1.0) / (11.0 * p - 1.0);
-        i += 1;
-    }
-    let mut steps = [0.0; 10];
-    let mut power = 1.0;
-    let mut k = 0;
-    while k < 10 {
-        power /= x;
-        steps[k] = power;
-        k += 1;
-    }
-    steps
-}
 
 /// Direction numbers of the first four dimensions of Sobol's sequence, 32 bits: dimension
 /// 0 is van der Corput's; 1–3 follow the primitive polynomials `x + 1`, `x² + x + 1`,
@@ -186,7 +155,6 @@ fn owen_uniform(reversed: u32, seed: u32) -> f64 {
 /// The randomization of one side's points (see [`RoughSubsurface::draw`]).
 enum Drawer {
     Independent,
-    Kronecker(Vec<[f64; 5]>),
     Sobol {
         smooth: SmoothVisibleSlopes,
         /// The replicates' Owen scrambles of the side's two dimensions.
@@ -201,11 +169,6 @@ enum Drawer {
 pub enum Sampling {
     /// Independent pairs, each facet exact by rejection (THEORY.md Sec. 9 as written).
     Independent,
-    /// First proposals of the rejection sampler from a randomly shifted Kronecker sequence
-    /// (10 dimensions, the generalized golden ratio), retries from the random stream: the
-    /// earlier quasi-random scheme, 2.7× lower variance than independent pairs at 5000
-    /// pairs with 32 replicates; kept for comparison (`examples/mc_variance.rs`).
-    Kronecker,
     /// Owen-scrambled Sobol points through the smooth weighted map of
     /// [`crate::slope::SmoothVisibleSlopes`]: the default (module docs).
     Sobol,
@@ -518,7 +481,7 @@ impl RoughSubsurface {
         let n = self.n;
         let crossings = (0..self.samples)
             .map(|index| {
-                let (tilt, weight) = self.draw(&visible, &drawer, index, 0, &mut rng);
+                let (tilt, weight) = self.draw(&visible, &drawer, index, &mut rng);
                 if weight == 0.0 {
                     return None;
                 }
@@ -671,7 +634,7 @@ impl RoughSubsurface {
         for (index, inc) in side.crossings.iter().enumerate() {
             // Every pair draws its exit facet, so the streams do not depend on which
             // incident rays were lost.
-            let (tilt, weight) = self.draw(&visible, &drawer, index, 1, &mut rng);
+            let (tilt, weight) = self.draw(&visible, &drawer, index, &mut rng);
             let out = self.exit_crossing(tilt, weight, &k_s, &b_s);
             if let (Some(inc), Some(out)) = (inc, out) {
                 let mut block = self.pair(inc, &out);
@@ -720,15 +683,6 @@ impl RoughSubsurface {
         let mut words = key.to_vec();
         match self.sampling {
             Sampling::Independent => Drawer::Independent,
-            Sampling::Kronecker => {
-                words.push(0x5a1f + 5 * side as u64);
-                let mut rng = stream(&words);
-                Drawer::Kronecker(
-                    (0..REPLICATES)
-                        .map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen(), rng.gen()])
-                        .collect(),
-                )
-            }
             Sampling::Sobol => {
                 words.push(0x50b0_1000 + side as u64);
                 let mut rng = stream(&words);
@@ -749,38 +703,20 @@ impl RoughSubsurface {
         }
     }
 
-    /// The facet of pair `index` for one side (`side` 0: incident, 1: exit) and its
-    /// importance weight. Independent: exact rejection sampling from the side's stream.
-    /// Kronecker: the first proposal and its acceptance test take their five uniforms from
-    /// the replicate's randomly shifted Kronecker point, retries from the stream. Sobol:
-    /// point `index / R` of dimensions `2·side`, `2·side + 1` under the replicate's Owen
-    /// scrambles, through the smooth weighted map.
+    /// The facet of pair `index` for the side of `drawer` and its importance weight.
+    /// Independent: exact rejection sampling from the side's stream. Sobol: point
+    /// `index / R` of the side's two dimensions under the replicate's Owen scrambles,
+    /// through the smooth weighted map.
     #[inline]
     fn draw(
         &self,
         visible: &VisibleSlopes,
         drawer: &Drawer,
         index: usize,
-        side: usize,
         rng: &mut Pcg64,
     ) -> ([f64; 2], f64) {
         match drawer {
             Drawer::Independent => (visible.sample(|| rng.gen::<f64>()), 1.0),
-            Drawer::Kronecker(shifts) => {
-                let (rep, q) = (index % REPLICATES, (index / REPLICATES + 1) as f64);
-                let mut point = [0.0; 5];
-                for (k, x) in point.iter_mut().enumerate() {
-                    let v = shifts[rep][k] + q * KRONECKER[5 * side + k];
-                    // v ≥ 0 and far below 2⁵³: truncation is the floor, and a hardware
-                    // conversion (`f64::floor` is a library call on baseline x86_64).
-                    *x = v - (v as u64) as f64;
-                }
-                let first = visible.propose([point[0], point[1], point[2], point[3]]);
-                if first.accept >= 1.0 || point[4] < first.accept {
-                    return (first.tilt, 1.0);
-                }
-                (visible.sample(|| rng.gen::<f64>()), 1.0)
-            }
             Drawer::Sobol {
                 smooth,
                 seeds,
