@@ -70,6 +70,17 @@ const REPLICATES: usize = 16;
 // A power of two, so that the replicate of pair `i` is `i & (R − 1)`.
 const _: () = assert!(REPLICATES.is_power_of_two());
 
+/// With quasi-random points, the number of consecutive pairs of a replicate that share one
+/// exit facet (each with its own incident facet, which costs nothing per geometry: the
+/// incident side is drawn once per angle of incidence). Measured on the CARC parameters
+/// (`examples/mc_efficiency.rs`): once the points integrate each side well, most of the
+/// remaining variance is the interaction of the two facets, which more pairs integrate
+/// better; the exit facet, its refraction and Jones matrix are ⅔ of the cost of a pair. At
+/// the error of 5000 independent pairs, sharing each exit facet between 2 pairs costs 0.07
+/// (polarized phase function) and 0.08 (`hg`) of their time against 0.10 and 0.15 without
+/// sharing; 4 and 8 lose again on the polarized phase function.
+const FANOUT: usize = 2;
+
 /// Direction numbers of the first four dimensions of Sobol's sequence, 32 bits: dimension
 /// 0 is van der Corput's; 1–3 follow the primitive polynomials `x + 1`, `x² + x + 1`,
 /// `x³ + x + 1` with initial numbers `m = (1)`, `(1, 3)`, `(1, 3, 1)` (Joe and Kuo's table).
@@ -631,13 +642,19 @@ impl RoughSubsurface {
         ];
         let mut rng = stream(&key);
         let drawer = self.drawer(&visible, &key, 1);
+        let fanout = self.fanout();
+        let mut exits: [Option<Crossing>; REPLICATES] = [None; REPLICATES];
         for (index, inc) in side.crossings.iter().enumerate() {
-            // Every pair draws its exit facet, so the streams do not depend on which
-            // incident rays were lost.
-            let (tilt, weight) = self.draw(&visible, &drawer, index, &mut rng);
-            let out = self.exit_crossing(tilt, weight, &k_s, &b_s);
-            if let (Some(inc), Some(out)) = (inc, out) {
-                let mut block = self.pair(inc, &out);
+            // Every pair (or every `fanout`-th of a replicate) draws its exit facet, so the
+            // streams do not depend on which incident rays were lost.
+            let (rep, q) = (index % REPLICATES, index / REPLICATES);
+            if q % fanout == 0 {
+                let exit_index = (q / fanout) * REPLICATES + rep;
+                let (tilt, weight) = self.draw(&visible, &drawer, exit_index, &mut rng);
+                exits[rep] = self.exit_crossing(tilt, weight, &k_s, &b_s);
+            }
+            if let (Some(inc), Some(out)) = (inc, &exits[rep]) {
+                let mut block = self.pair(inc, out);
                 if self.sampling == Sampling::Sobol {
                     let w = inc.weight * out.weight;
                     for x in &mut block {
@@ -668,6 +685,16 @@ impl RoughSubsurface {
         }
     }
 
+    /// How many incident facets of a replicate share each of its exit facets: [`FANOUT`]
+    /// with quasi-random points, 1 for independent pairs.
+    fn fanout(&self) -> usize {
+        if self.uses_qmc() {
+            FANOUT
+        } else {
+            1
+        }
+    }
+
     /// Whether the quasi-random sampling is in effect: asked for, and with at least four
     /// pairs per replicate (below that, independent pairs, whose error needs no replicates).
     pub fn uses_qmc(&self) -> bool {
@@ -690,7 +717,11 @@ impl RoughSubsurface {
                 Drawer::Sobol {
                     smooth: SmoothVisibleSlopes::new(*visible),
                     seeds: (0..REPLICATES).map(|_| [rng.gen(), rng.gen()]).collect(),
-                    points: (0..self.samples.div_ceil(REPLICATES) as u32)
+                    points: (0..self.samples.div_ceil(REPLICATES).div_ceil(if side == 1 {
+                        self.fanout()
+                    } else {
+                        1
+                    }) as u32)
                         .map(|q| {
                             [
                                 sobol_bits(q, dim0).reverse_bits(),
