@@ -334,10 +334,11 @@ struct AcrossTable {
     hx: f64,
     /// `p₁` at the nodes `|x| = k hx`.
     p1: Vec<f64>,
-    /// For each node `k` and `j = 0 … ACROSS_S_CELLS`: `(y, dy/ds)` at `s_j = j/J`, where
-    /// `y ≥ 0` has half-line distribution function `1 − (1 − s)⁴` (the last cell holds
-    /// 1e-6 of the mass).
-    nodes: Vec<[f64; 2]>,
+    /// For each node `k` and cell `j < ACROSS_S_CELLS` the cubic `c₀ + c₁t + c₂t² + c₃t³`
+    /// in the cell's fraction `t` that interpolates, in Hermite's manner, `y` and `dy/ds` at
+    /// `s_j = j/J` and `s_{j+1}`, where `y ≥ 0` has half-line distribution function
+    /// `1 − (1 − s)⁴` (the last cell holds 1e-6 of the mass).
+    cubics: Vec<[f64; 4]>,
 }
 
 impl AcrossTable {
@@ -353,7 +354,7 @@ impl AcrossTable {
         };
         let hx = extent / ACROSS_X_CELLS as f64;
         let hy = extent / ACROSS_FINE as f64;
-        let columns: Vec<(f64, Vec<[f64; 2]>)> = (0..=ACROSS_X_CELLS)
+        let columns: Vec<(f64, Vec<[f64; 4]>)> = (0..=ACROSS_X_CELLS)
             .into_par_iter()
             .map(|k| {
                 let x2 = (k as f64 * hx).powi(2);
@@ -396,15 +397,28 @@ impl AcrossTable {
                         nodes[j + 1][1] = t * b * delta;
                     }
                 }
-                (2.0 * half, nodes)
+                let cubics: Vec<[f64; 4]> = nodes
+                    .windows(2)
+                    .map(|w| {
+                        let ([y0, m0], [y1, m1]) = (w[0], w[1]);
+                        let (d0, d1) = (m0 * ds, m1 * ds);
+                        [
+                            y0,
+                            d0,
+                            3.0 * (y1 - y0) - 2.0 * d0 - d1,
+                            2.0 * (y0 - y1) + d0 + d1,
+                        ]
+                    })
+                    .collect();
+                (2.0 * half, cubics)
             })
             .collect();
-        let (p1, nodes): (Vec<f64>, Vec<Vec<[f64; 2]>>) = columns.into_iter().unzip();
+        let (p1, cubics): (Vec<f64>, Vec<Vec<[f64; 4]>>) = columns.into_iter().unzip();
         AcrossTable {
             extent,
             hx,
             p1,
-            nodes: nodes.into_iter().flatten().collect(),
+            cubics: cubics.into_iter().flatten().collect(),
         }
     }
 
@@ -436,26 +450,11 @@ impl AcrossTable {
         let js = s * ACROSS_S_CELLS as f64;
         let j = (js as usize).min(ACROSS_S_CELLS - 1);
         let u = js - j as f64;
-        let ds = 1.0 / ACROSS_S_CELLS as f64;
-        let (u2, u3) = (u * u, u * u * u);
-        let (h00, h10, h01, h11) = (
-            2.0 * u3 - 3.0 * u2 + 1.0,
-            u3 - 2.0 * u2 + u,
-            3.0 * u2 - 2.0 * u3,
-            u3 - u2,
-        );
-        let (d00, d10, d01, d11) = (
-            6.0 * (u2 - u),
-            3.0 * u2 - 4.0 * u + 1.0,
-            6.0 * (u - u2),
-            3.0 * u2 - 2.0 * u,
-        );
         let column = |c: usize| {
-            let row = c * (ACROSS_S_CELLS + 1) + j;
-            let ([y0, m0], [y1, m1]) = (self.nodes[row], self.nodes[row + 1]);
+            let [c0, c1, c2, c3] = self.cubics[c * ACROSS_S_CELLS + j];
             (
-                h00 * y0 + h10 * ds * m0 + h01 * y1 + h11 * ds * m1,
-                (d00 * y0 + d01 * y1) * ACROSS_S_CELLS as f64 + d10 * m0 + d11 * m1,
+                c0 + u * (c1 + u * (c2 + u * c3)),
+                (c1 + u * (2.0 * c2 + 3.0 * u * c3)) * ACROSS_S_CELLS as f64,
             )
         };
         let (a, da) = column(k);
