@@ -320,7 +320,7 @@ const ACROSS_X_CELLS: usize = 256;
 /// Cells in the stretched uniform `s` of that table (cubic Hermite in `s`).
 const ACROSS_S_CELLS: usize = 32;
 /// Cells of the fine grid on which each column of that table is integrated.
-const ACROSS_FINE: usize = 1024;
+const ACROSS_FINE: usize = 256;
 
 /// The universal tables of one slope family, for rms slope 1 (every rms and ray direction
 /// is a scaling of these): the projected density `p₁(x) = ∫ P₁(√(x² + y²)) dy` and the
