@@ -1,5 +1,6 @@
 //! Cost of the Monte Carlo model of THEORY.md Sec. 9: per incident-side sample, and per
-//! facet pair of one scattered direction (exit sample + pair), on the CARC parameters.
+//! facet pair of one scattered direction (exit sample + pair), on the CARC parameters; the
+//! exact rejection sampler and the smooth map of the facets seen by one ray.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use polscat::config::parse_model;
@@ -46,6 +47,20 @@ fn bench(c: &mut Criterion) {
             }
             acc
         })
+    });
+    let smooth = polscat::slope::SmoothVisibleSlopes::new(visible);
+    group.bench_function("smooth_map_samples_5000", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for _ in 0..5000 {
+                let (t, w) = smooth.sample([uniform(), uniform()]);
+                acc += t[0] * w;
+            }
+            acc
+        })
+    });
+    group.bench_function("smooth_map_table_one_direction", |b| {
+        b.iter(|| polscat::slope::SmoothVisibleSlopes::new(black_box(visible)))
     });
     let side = rs.incident_side(theta_i);
     let g = Geometry::from_degrees(60.0, -30.0, 0.0).unwrap();

@@ -265,7 +265,7 @@ fn monte_carlo_fit_is_smooth_enough_that_small_and_large_difference_steps_agree(
     // Jacobian step of 1e-5 (relative) stopped in a ripple at χ² 160 938, the step `fit`
     // uses for Monte Carlo models (MONTE_CARLO_DIFFERENCE_STEP) reached 160 887. The
     // rejection-free quasi-random facet map moves smoothly with the slopes, so both steps
-    // now reach the same, lower minimum (θi = 60° and 75°, 609 rows, 500 pairs: 160 075).
+    // now reach the same, lower minimum (θi = 60° and 75°, 609 rows, 500 pairs: 159 782).
     use polscat::fit::MONTE_CARLO_DIFFERENCE_STEP;
     let mut d = data();
     d.points.retain(|p| p.row.theta_i >= 60.0);

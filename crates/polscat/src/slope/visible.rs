@@ -489,7 +489,7 @@ fn cell_root(f0: f64, f1: f64, h: f64, r: f64) -> f64 {
 /// (which does not depend on the ray): cubic Hermite in a stretched uniform
 /// `s = 1 − (1 − |2u₁ − 1|)^¼` that resolves the tails, linear in `|x|`. The weight is the
 /// exact density over the density of the map, `w · T/f̃(x) · ∂y/∂u₁`, within a few per cent
-/// of 1; `E[weight · g(t)] = E_w[g]` exactly for every `g`. The map is monotone in each
+/// of 1 (rms deviation below 0.4 %; lower only for rare facets in the outermost cells); `E[weight · g(t)] = E_w[g]` exactly for every `g`. The map is monotone in each
 /// uniform and continuous with its weight, so a smooth integrand stays smooth; per facet it
 /// costs a table lookup, two square roots and one exponential.
 #[derive(Clone, Debug)]
@@ -864,9 +864,9 @@ mod tests {
     #[test]
     fn smooth_map_with_its_weights_follows_the_projected_area_density() {
         // The weighted samples of the rejection-free map, from independent uniforms, binned
-        // like the exact sampler's; the weights stay near 1 (mean square deviation below
-        // 1e-4; they stray furthest in the first cell, where f ∝ ζ, or ∝ ζ² at grazing
-        // incidence, and the interpolant is coarsest relative to f).
+        // like the exact sampler's; the weights stay near 1 (measured: 0.98 … 1.03 but for
+        // rare samples in the outermost cells of the across-slope table, rms deviation
+        // 3e-4 … 4e-3).
         let cases = [
             (SlopeFamily::Gaussian, 0.5, incident(70.0), true),
             (SlopeFamily::Exponential, 2.0, incident(60.0), true),
