@@ -167,7 +167,7 @@ fn owen_uniform(reversed: u32, seed: u32) -> f64 {
 enum Drawer {
     Independent,
     Sobol {
-        smooth: SmoothVisibleSlopes,
+        smooth: Box<SmoothVisibleSlopes>,
         /// The replicates' Owen scrambles of the side's two dimensions.
         seeds: Vec<[u32; 2]>,
         /// The bit-reversed Sobol points of the side's two dimensions, by point index.
@@ -715,7 +715,7 @@ impl RoughSubsurface {
                 let mut rng = stream(&words);
                 let dim0 = 2 * side;
                 Drawer::Sobol {
-                    smooth: SmoothVisibleSlopes::new(*visible),
+                    smooth: Box::new(SmoothVisibleSlopes::new(*visible)),
                     seeds: (0..REPLICATES).map(|_| [rng.gen(), rng.gen()]).collect(),
                     points: (0..self.samples.div_ceil(REPLICATES).div_ceil(if side == 1 {
                         self.fanout()
