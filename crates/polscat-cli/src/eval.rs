@@ -116,20 +116,38 @@ pub fn plan_geometries(
 /// A progress bar on stderr for Monte Carlo evaluations of `len` geometries, shown only
 /// when stderr is a terminal (hidden otherwise, so pipes and logs stay clean).
 pub fn progress_bar(model: &polscat::Model, len: usize) -> indicatif::ProgressBar {
+    if len < 2 {
+        return indicatif::ProgressBar::hidden();
+    }
+    monte_carlo_progress(
+        model,
+        Some(len as u64),
+        "polscat eval",
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} geometries (eta {eta})",
+    )
+}
+
+/// A progress display on stderr, drawn from `template` (an indicatif template) with
+/// `prefix`, of `len` steps (`None`: not known in advance), for the slow evaluations of a
+/// Monte Carlo model; hidden for closed-form models or when stderr is not a terminal.
+pub fn monte_carlo_progress(
+    model: &polscat::Model,
+    len: Option<u64>,
+    prefix: &'static str,
+    template: &str,
+) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
-    if !model.is_monte_carlo() || len < 2 || !std::io::stderr().is_terminal() {
+    if !model.is_monte_carlo() || !std::io::stderr().is_terminal() {
         return indicatif::ProgressBar::hidden();
     }
     let bar = indicatif::ProgressBar::with_draw_target(
-        Some(len as u64),
+        len,
         indicatif::ProgressDrawTarget::stderr_with_hz(10),
     );
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} geometries (eta {eta})",
-    ) {
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
         bar.set_style(style);
     }
-    bar.set_prefix("polscat eval");
+    bar.set_prefix(prefix);
     bar
 }
 

@@ -1,9 +1,9 @@
 //! `polscat integrate`: directional–hemispherical reflectance (or transmittance) of a model.
 
-use crate::eval::{parse_number, parse_scan};
+use crate::eval::{monte_carlo_progress, parse_number, parse_scan};
 use crate::output::{write_table, Format};
 use anyhow::{bail, Context};
-use polscat::integrate::{hemispherical, Options};
+use polscat::integrate::{hemispherical_with_progress, Options};
 use polscat::{load_model, Polarization};
 use std::path::PathBuf;
 
@@ -58,13 +58,26 @@ pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
         rel_tol,
         ..Options::default()
     };
+    // The number of evaluations is not known in advance: a Monte Carlo integral shows a
+    // spinner with the count so far.
+    let bar = monte_carlo_progress(
+        &model,
+        None,
+        "polscat integrate",
+        "{prefix} [{elapsed_precise}] {spinner} {msg}: {human_pos} evaluations",
+    );
+    let tick = |k: usize| bar.inc(k as u64);
     let results = angles
         .iter()
-        .map(|&t| {
-            hemispherical(&model, t.to_radians(), &s_in, &options)
+        .enumerate()
+        .map(|(k, &t)| {
+            bar.set_message(format!("θi = {t}° ({}/{})", k + 1, angles.len()));
+            hemispherical_with_progress(&model, t.to_radians(), &s_in, &options, &tick)
                 .with_context(|| format!("integrating at θi = {t}°"))
         })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect::<anyhow::Result<Vec<_>>>();
+    bar.finish_and_clear();
+    let results = results?;
     let columns: Vec<String> = ["theta_i", "I", "Q", "U", "V", "error"]
         .iter()
         .map(|s| s.to_string())

@@ -25,9 +25,18 @@
 //! the estimates at different geometries are correlated). Subdivision stops once the
 //! quadrature part is below the tolerance or below the carried Monte Carlo part, which no
 //! subdivision can reduce.
+//!
+//! A Monte Carlo model is evaluated in batches: the inner integrals at the `θs` nodes of
+//! an outer step are refined in lockstep, and the nodes every unfinished one needs in a
+//! round are evaluated by one call of [`Model::estimate_many_with_progress`] — in
+//! parallel, with the incident side of each Monte Carlo component drawn once per round
+//! instead of once per node. Each estimate is the one [`Model::estimate`] gives at that
+//! geometry, so the integral is the same, to the last bit, as point by point. Closed-form
+//! models are evaluated node by node, the inner integrals of an outer step in parallel
+//! (their evaluations are too cheap for batches to pay).
 
 use crate::geometry::{Geometry, Mode};
-use crate::model::{Component, Model};
+use crate::model::{Component, Estimate, Model};
 use crate::polar::Stokes;
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -82,8 +91,8 @@ pub enum IntegrateError {
 /// The directional–hemispherical reflectance (reflection mode) or transmittance
 /// (transmission mode) of `model` for light of Stokes vector `s_in` incident at `theta_i`
 /// (radians): `∫ F S_i cos θs dΩs` over the hemisphere of the mode, with an error estimate
-/// of its `I`. Works on any model through [`Model::estimate`], Monte Carlo components
-/// included.
+/// of its `I`. Works on any model, Monte Carlo components included (evaluated in batches
+/// that share their incident sides, see the module documentation).
 ///
 /// # Examples
 /// ```
@@ -102,6 +111,71 @@ pub fn hemispherical(
     s_in: &Stokes,
     options: &Options,
 ) -> Result<Hemispherical, IntegrateError> {
+    hemispherical_with_progress(model, theta_i, s_in, options, &|_| {})
+}
+
+/// [`hemispherical`], calling `progress(k)` each time `k` more model evaluations are done
+/// (from any thread), for a front end's progress display. The total is not known in
+/// advance: the quadrature refines until it meets its tolerance.
+///
+/// # Errors
+/// As [`hemispherical`].
+pub fn hemispherical_with_progress(
+    model: &Model,
+    theta_i: f64,
+    s_in: &Stokes,
+    options: &Options,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Hemispherical, IntegrateError> {
+    if model.is_monte_carlo() {
+        integrate_with(
+            model,
+            theta_i,
+            s_in,
+            options,
+            Batches::Lockstep,
+            |geometries| model.estimate_many_with_progress(geometries, progress),
+        )
+    } else {
+        integrate_with(
+            model,
+            theta_i,
+            s_in,
+            options,
+            Batches::PerNode,
+            |geometries| {
+                let out = geometries.iter().map(|g| model.estimate(g)).collect();
+                progress(geometries.len());
+                out
+            },
+        )
+    }
+}
+
+/// How the inner (`φs`) integrals at the `θs` nodes of a refinement step are evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Batches {
+    /// In lockstep, each round's nodes of all of them in one batch: for Monte Carlo
+    /// models, whose incident side is then drawn once per round and whose batch is
+    /// evaluated in parallel.
+    Lockstep,
+    /// Each on its own, the integrals in parallel: for closed-form models, whose
+    /// evaluations are too cheap to gain from batches and whose inner integrals refine
+    /// for different numbers of rounds (late rounds of a lockstep would hold a few
+    /// nodes each, evaluated on one core).
+    PerNode,
+}
+
+/// The integral of [`hemispherical`], with the model evaluated by `evaluate` (estimates at
+/// a batch of geometries, in input order).
+fn integrate_with(
+    model: &Model,
+    theta_i: f64,
+    s_in: &Stokes,
+    options: &Options,
+    batches: Batches,
+    evaluate: impl Fn(&[Geometry]) -> Vec<Estimate> + Sync,
+) -> Result<Hemispherical, IntegrateError> {
     if !(0.0..FRAC_PI_2).contains(&theta_i) {
         return Err(IntegrateError::Incidence(theta_i.to_degrees()));
     }
@@ -109,63 +183,123 @@ pub fn hemispherical(
     if !ok(options.rel_tol) || !ok(options.abs_tol) || options.max_panels == 0 {
         return Err(IntegrateError::Options(format!("{options:?}")));
     }
-    let peaks = peaks(model, theta_i);
+    let hemisphere = Hemisphere {
+        theta_i,
+        s_in,
+        peaks: peaks(model, theta_i),
+        options,
+    };
     let theta_breaks = break_points(
         0.0,
         FRAC_PI_2,
-        peaks.iter().flat_map(|p| ladder(p.theta, p.width)),
+        hemisphere
+            .peaks
+            .iter()
+            .flat_map(|p| ladder(p.theta, p.width)),
     );
-    let inner = |theta_s: f64| -> Sample {
-        let (sin, cos) = theta_s.sin_cos();
-        let weight = sin * cos;
-        if weight == 0.0 {
-            return Sample::zero(1);
-        }
-        // A peak at (θp, 0) has an azimuthal half-width of about w / sin θs.
-        let phi_breaks = break_points(
-            -PI,
-            PI,
-            std::iter::once(0.0).chain(peaks.iter().flat_map(|p| {
-                let w = p.width / sin.max(1e-3);
-                ladder(0.0, w)
-            })),
-        );
-        let f = |phi_s: f64| {
-            let e = model.estimate(&Geometry {
-                theta_i,
-                theta_s,
-                phi_s,
-            });
-            let s = e.value * s_in;
-            let se = e
-                .stderr
-                .row(0)
-                .iter()
-                .zip(s_in.iter())
-                .map(|(a, b)| (a * b).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            Sample {
-                value: s,
-                quad_err: 0.0,
-                carried_err: se,
-                evaluations: 1,
-            }
-        };
-        let r = adaptive(&f, &phi_breaks, options, false);
-        Sample {
-            value: r.value * weight,
-            quad_err: r.quad_err * weight,
-            carried_err: r.carried_err * weight,
-            evaluations: r.evaluations,
-        }
-    };
-    let r = adaptive(&inner, &theta_breaks, options, true);
+    let r = adaptive(&theta_breaks, options, |thetas| match batches {
+        Batches::Lockstep => hemisphere.azimuthal_integrals(thetas, &evaluate),
+        Batches::PerNode => thetas
+            .par_iter()
+            .map(|&t| hemisphere.azimuthal_integrals(&[t], &evaluate)[0])
+            .collect(),
+    });
     Ok(Hemispherical {
         stokes: r.value,
         error: r.quad_err + r.carried_err,
         evaluations: r.evaluations,
     })
+}
+
+/// What the inner (`φs`) integrals share.
+struct Hemisphere<'a> {
+    theta_i: f64,
+    s_in: &'a Stokes,
+    peaks: Vec<Peak>,
+    options: &'a Options,
+}
+
+impl Hemisphere<'_> {
+    /// `sin θs cos θs ∫ F S_i dφs` at every `θs` of `thetas`. The inner integrals are
+    /// refined in lockstep: each round gathers the nodes that every unfinished one needs
+    /// and evaluates them in one batch, so a round costs one call of `evaluate` however
+    /// many integrals it serves.
+    fn azimuthal_integrals(
+        &self,
+        thetas: &[f64],
+        evaluate: &(impl Fn(&[Geometry]) -> Vec<Estimate> + Sync),
+    ) -> Vec<Sample> {
+        let mut integrals: Vec<(f64, f64, Adaptive)> = thetas
+            .iter()
+            .map(|&theta_s| {
+                let (sin, cos) = theta_s.sin_cos();
+                // A peak at (θp, 0) has an azimuthal half-width of about w / sin θs.
+                let phi_breaks = break_points(
+                    -PI,
+                    PI,
+                    std::iter::once(0.0).chain(self.peaks.iter().flat_map(|p| {
+                        let w = p.width / sin.max(1e-3);
+                        ladder(0.0, w)
+                    })),
+                );
+                let mut integral = Adaptive::new(&phi_breaks);
+                if sin * cos == 0.0 {
+                    // Nothing to integrate: the weight is zero (counted as one evaluation).
+                    integral.result = Some(Sample::zero(1));
+                }
+                (theta_s, sin * cos, integral)
+            })
+            .collect();
+        loop {
+            let geometries: Vec<Geometry> = integrals
+                .iter()
+                .filter(|(_, _, q)| q.result.is_none())
+                .flat_map(|&(theta_s, _, ref q)| {
+                    q.wanted().map(move |phi_s| Geometry {
+                        theta_i: self.theta_i,
+                        theta_s,
+                        phi_s,
+                    })
+                })
+                .collect();
+            if geometries.is_empty() {
+                break;
+            }
+            let samples: Vec<Sample> = evaluate(&geometries)
+                .iter()
+                .map(|e| {
+                    let (value, stderr) = e.stokes(self.s_in);
+                    Sample {
+                        value,
+                        quad_err: 0.0,
+                        carried_err: stderr[0],
+                        evaluations: 1,
+                    }
+                })
+                .collect();
+            let mut rest = samples.as_slice();
+            for (_, _, q) in integrals.iter_mut().filter(|(_, _, q)| q.result.is_none()) {
+                let (mine, others) = rest.split_at(q.wanted_len());
+                q.advance(mine, self.options);
+                rest = others;
+            }
+        }
+        integrals
+            .into_iter()
+            .map(|(_, weight, q)| {
+                let r = q.result.expect("every inner integral has finished");
+                if weight == 0.0 {
+                    return r;
+                }
+                Sample {
+                    value: r.value * weight,
+                    quad_err: r.quad_err * weight,
+                    carried_err: r.carried_err * weight,
+                    evaluations: r.evaluations,
+                }
+            })
+            .collect()
+    }
 }
 
 /// A narrow peak of the integrand: polar angle of its direction (at `φs = 0`) and an
@@ -318,14 +452,9 @@ fn nodes(a: f64, b: f64) -> [f64; 15] {
     x
 }
 
-/// Gauss–Kronrod 7/15 on one panel.
-fn panel<F: Fn(f64) -> Sample + Sync>(f: &F, a: f64, b: f64, parallel: bool) -> Panel {
-    let x = nodes(a, b);
-    let samples: Vec<Sample> = if parallel {
-        x.par_iter().map(|&t| f(t)).collect()
-    } else {
-        x.iter().map(|&t| f(t)).collect()
-    };
+/// Gauss–Kronrod 7/15 on one panel, from the integrand at its [`nodes`].
+fn panel(a: f64, b: f64, samples: &[Sample]) -> Panel {
+    debug_assert_eq!(samples.len(), 15);
     let h = 0.5 * (b - a);
     let mut kronrod = Stokes::zeros();
     let mut gauss = Stokes::zeros();
@@ -353,54 +482,109 @@ fn panel<F: Fn(f64) -> Sample + Sync>(f: &F, a: f64, b: f64, parallel: bool) -> 
     }
 }
 
-/// Globally adaptive Gauss–Kronrod over the panels between consecutive `breaks`: the panel
-/// with the largest error is halved until the total reducible error meets the tolerance
-/// (or is below the carried error, or `max_panels` is reached).
-fn adaptive<F: Fn(f64) -> Sample + Sync>(
-    f: &F,
-    breaks: &[f64],
-    options: &Options,
-    parallel: bool,
-) -> Sample {
-    let mut heap: BinaryHeap<Panel> = breaks
-        .windows(2)
-        .map(|w| panel(f, w[0], w[1], parallel))
-        .collect();
-    let total = |heap: &BinaryHeap<Panel>| {
-        heap.iter().fold(Sample::zero(0), |mut acc, p| {
-            acc.value += p.result.value;
-            acc.quad_err += p.result.quad_err;
-            acc.carried_err += p.result.carried_err;
-            acc.evaluations += p.result.evaluations;
-            acc
-        })
-    };
-    let mut evaluations = 0;
-    loop {
-        let t = total(&heap);
-        let tol = options.abs_tol.max(options.rel_tol * t.value[0].abs());
-        if t.quad_err <= tol.max(t.carried_err) || heap.len() >= options.max_panels {
-            return Sample {
+/// One globally adaptive Gauss–Kronrod integral, advanced a batch of nodes at a time: the
+/// panel with the largest error is halved until the total reducible error meets the
+/// tolerance (or is below the carried error, or `max_panels` is reached). Each step wants
+/// the integrand at the nodes of its new panels ([`Adaptive::wanted`]), so that a caller
+/// can evaluate the nodes of many integrals together.
+struct Adaptive {
+    heap: BinaryHeap<Panel>,
+    /// Panels whose nodes are wanted next.
+    pending: Vec<(f64, f64)>,
+    /// Evaluations of the panels that were halved.
+    evaluations: usize,
+    /// The integral, once finished.
+    result: Option<Sample>,
+}
+
+impl Adaptive {
+    /// The integral over the panels between consecutive `breaks`, not yet evaluated.
+    fn new(breaks: &[f64]) -> Self {
+        Adaptive {
+            heap: BinaryHeap::new(),
+            pending: breaks.windows(2).map(|w| (w[0], w[1])).collect(),
+            evaluations: 0,
+            result: None,
+        }
+    }
+
+    /// The nodes the next step needs: 15 per pending panel.
+    fn wanted(&self) -> impl Iterator<Item = f64> + '_ {
+        self.pending.iter().flat_map(|&(a, b)| nodes(a, b))
+    }
+
+    /// The number of [`Adaptive::wanted`] nodes.
+    fn wanted_len(&self) -> usize {
+        15 * self.pending.len()
+    }
+
+    /// Takes the integrand at the wanted nodes, then halves the worst panel or finishes.
+    fn advance(&mut self, samples: &[Sample], options: &Options) {
+        debug_assert_eq!(samples.len(), self.wanted_len());
+        let new = self
+            .pending
+            .iter()
+            .zip(samples.chunks_exact(15))
+            .map(|(&(a, b), s)| panel(a, b, s));
+        if self.heap.is_empty() {
+            // Heapified at once, the first panels sit in the order they always have, so
+            // sums over the heap round the same way from one version to the next.
+            self.heap = new.collect();
+        } else {
+            for p in new {
+                self.heap.push(p);
+            }
+        }
+        self.pending.clear();
+        let total = |heap: &BinaryHeap<Panel>| {
+            heap.iter().fold(Sample::zero(0), |mut acc, p| {
+                acc.value += p.result.value;
+                acc.quad_err += p.result.quad_err;
+                acc.carried_err += p.result.carried_err;
+                acc.evaluations += p.result.evaluations;
+                acc
+            })
+        };
+        let finished = |heap: &BinaryHeap<Panel>, evaluations: usize| {
+            let t = total(heap);
+            Sample {
                 evaluations: evaluations + t.evaluations,
                 ..t
-            };
+            }
+        };
+        let t = total(&self.heap);
+        let tol = options.abs_tol.max(options.rel_tol * t.value[0].abs());
+        if t.quad_err <= tol.max(t.carried_err) || self.heap.len() >= options.max_panels {
+            self.result = Some(finished(&self.heap, self.evaluations));
+            return;
         }
-        let Some(worst) = heap.pop() else {
-            return t;
+        let Some(worst) = self.heap.pop() else {
+            self.result = Some(t);
+            return;
         };
         let mid = 0.5 * (worst.a + worst.b);
         if mid <= worst.a || mid >= worst.b {
             // The panel cannot be halved in floating point: keep it and stop.
-            heap.push(worst);
-            let t = total(&heap);
-            return Sample {
-                evaluations: evaluations + t.evaluations,
-                ..t
-            };
+            self.heap.push(worst);
+            self.result = Some(finished(&self.heap, self.evaluations));
+            return;
         }
-        evaluations += worst.result.evaluations;
-        heap.push(panel(f, worst.a, mid, parallel));
-        heap.push(panel(f, mid, worst.b, parallel));
+        self.evaluations += worst.result.evaluations;
+        self.pending = vec![(worst.a, mid), (mid, worst.b)];
+    }
+}
+
+/// The adaptive integral over the panels between consecutive `breaks` of an integrand that
+/// `f` evaluates at a batch of points (in input order).
+fn adaptive(breaks: &[f64], options: &Options, mut f: impl FnMut(&[f64]) -> Vec<Sample>) -> Sample {
+    let mut q = Adaptive::new(breaks);
+    loop {
+        if let Some(r) = q.result {
+            return r;
+        }
+        let x: Vec<f64> = q.wanted().collect();
+        let samples = f(&x);
+        q.advance(&samples, options);
     }
 }
 
@@ -427,7 +611,8 @@ mod tests {
             carried_err: 0.0,
             evaluations: 1,
         };
-        let p = panel(&f, 0.0, 1.0, false);
+        let x = nodes(0.0, 1.0);
+        let p = panel(0.0, 1.0, &x.map(f));
         assert!((p.result.value[0] - 1.0).abs() < 1e-14);
     }
 
@@ -444,7 +629,9 @@ mod tests {
                 evaluations: 1,
             }
         };
-        let r = adaptive(&f, &[0.0, 1.0], &Options::default(), false);
+        let r = adaptive(&[0.0, 1.0], &Options::default(), |x| {
+            x.iter().map(|&x| f(x)).collect()
+        });
         assert!(r.evaluations < 15 * 50, "{} evaluations", r.evaluations);
         let error = r.quad_err + r.carried_err;
         assert!((r.value[0] - 1.0 / 3.0).abs() <= error, "{r:?}");
@@ -528,6 +715,91 @@ mod tests {
                 t.error
             );
             assert!(r.error + t.error < 1e-6);
+        }
+    }
+
+    /// The paper's CARC paint (facets plus Monte Carlo volume scattering beneath the same
+    /// rough surface), with `samples` facet pairs per geometry.
+    fn carc(samples: usize) -> Model {
+        parse_model(
+            &format!(
+                "[[component]]\ntype = \"facet\"\nn = 1.5\nslopes = {{ distribution = \"exponential\", rms = 2.0 }}\n\
+                 [[component]]\ntype = \"rough-subsurface\"\nn = 1.5\nslopes = {{ distribution = \"exponential\", rms = 2.0 }}\n\
+                 g = 0.3\nphase = \"rayleigh-hg\"\nalbedo = 1.0\nreflectance = 0.05\nsamples = {samples}\nseed = 1\n"
+            ),
+            "carc.toml",
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn batched_monte_carlo_integral_equals_the_point_by_point_one() {
+        // Sharing the incident side across a batch changes no number: each geometry's
+        // estimate is the one `Model::estimate` draws for itself.
+        let model = carc(64);
+        let opts = Options::default();
+        for s_in in [unpolarized(), Stokes::new(1.0, 0.0, 1.0, 0.0)] {
+            let batched = hemispherical(&model, 1.0, &s_in, &opts).unwrap();
+            let pointwise = integrate_with(&model, 1.0, &s_in, &opts, Batches::PerNode, |gs| {
+                gs.iter().map(|g| model.estimate(g)).collect()
+            })
+            .unwrap();
+            assert_eq!(batched, pointwise);
+            assert!(batched.error > 0.0 && batched.evaluations > 15 * 15);
+        }
+    }
+
+    #[test]
+    fn progress_counts_every_model_evaluation() {
+        let model = carc(16);
+        let count = std::sync::atomic::AtomicUsize::new(0);
+        let tick = |k: usize| {
+            count.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
+        };
+        let r =
+            hemispherical_with_progress(&model, 0.5, &unpolarized(), &Options::default(), &tick)
+                .unwrap();
+        // Nodes at θs = 0 have zero weight and are counted without evaluating the model.
+        let zero_weight = r.evaluations - count.into_inner();
+        assert!(zero_weight < r.evaluations / 100, "{r:?}, {zero_weight}");
+    }
+
+    #[test]
+    fn nearly_smooth_monte_carlo_subsurface_budget_equals_the_closed_form_one() {
+        // THEORY.md Sec. 9: beneath a nearly smooth surface the Monte Carlo model is single
+        // scattering plus the diffuse bulk under a smooth interface; so are their budgets.
+        let mc = parse_model(
+            "[[component]]\ntype = \"rough-subsurface\"\nn = 1.5\n\
+             slopes = { distribution = \"exponential\", rms = 0.001 }\n\
+             g = 0.3\nphase = \"rayleigh-hg\"\nalbedo = 0.8\nreflectance = 0.4\nsamples = 500\n",
+            "rough.toml",
+        )
+        .unwrap();
+        let smooth = parse_model(
+            "[[component]]\ntype = \"single-scatter\"\nn = 1.5\ng = 0.3\nphase = \"rayleigh-hg\"\nalbedo = 0.8\n\
+             [[component]]\ntype = \"diffuse\"\nn = 1.5\nreflectance = 0.4\n",
+            "smooth.toml",
+        )
+        .unwrap();
+        let opts = Options::default();
+        for deg in [0.0, 60.0] {
+            let ti = f64::to_radians(deg);
+            let s_in = Stokes::new(1.0, 1.0, 0.0, 0.0);
+            let r = hemispherical(&mc, ti, &s_in, &opts).unwrap();
+            let exact = hemispherical(&smooth, ti, &s_in, &opts).unwrap();
+            assert!(
+                exact.error < 1e-9 && r.error < 1e-2 * exact.stokes[0],
+                "{r:?}"
+            );
+            // rms 0.001 shifts values by about 1e-4 of themselves (the pointwise test).
+            let d = (r.stokes[0] - exact.stokes[0]).abs();
+            assert!(
+                d <= r.error + exact.error + 1e-4 * exact.stokes[0],
+                "θi = {deg}: {} vs {} (error {})",
+                r.stokes[0],
+                exact.stokes[0],
+                r.error
+            );
         }
     }
 
