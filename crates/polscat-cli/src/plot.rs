@@ -168,38 +168,45 @@ pub fn draw_scan_figure(
     if curves.iter().all(|c| c.points.is_empty()) && data.is_empty() {
         bail!("nothing to plot: no curve points and no data points");
     }
+    let bytes = Figure::scan(curves, data, text).image(format)?;
+    write_atomically(out, &bytes)
+}
+
+/// A drawing that can be rendered on any plotters backend, at the size it says.
+trait Drawing {
+    /// Width and height in pixels of the drawing area.
+    fn size(&self) -> (u32, u32);
+    /// Draws on `root` (already sized).
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB>;
+}
+
+/// The bytes of `drawing` as an SVG document or a PNG image. PNG drawings are made at
+/// twice their final size (the bitmap backend does not antialias) and averaged down.
+fn image_bytes(drawing: &impl Drawing, format: ImageFormat) -> anyhow::Result<Vec<u8>> {
     register_font();
-    let layout = Layout::new(curves, data, text, format);
-    let bytes = match format {
+    let (w, h) = drawing.size();
+    let failed = |e: &dyn std::fmt::Display| anyhow::anyhow!("drawing the figure: {e}");
+    match format {
         ImageFormat::Svg => {
             let mut svg = String::new();
             {
-                let root = SVGBackend::with_string(&mut svg, (layout.width, layout.height))
-                    .into_drawing_area();
-                render(&root, &layout, curves, data, text)
-                    .map_err(|e| anyhow::anyhow!("drawing the figure: {e}"))?;
-                root.present()
-                    .map_err(|e| anyhow::anyhow!("drawing the figure: {e}"))?;
+                let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+                drawing.render(&root).map_err(|e| failed(&e))?;
+                root.present().map_err(|e| failed(&e))?;
             }
-            svg.into_bytes()
+            Ok(svg.into_bytes())
         }
         ImageFormat::Png => {
-            // The bitmap backend does not antialias: draw at twice the size and average
-            // 2×2 blocks.
-            let (w, h) = (layout.width, layout.height);
             let mut rgb = vec![0u8; w as usize * h as usize * 3];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-                render(&root, &layout, curves, data, text)
-                    .map_err(|e| anyhow::anyhow!("drawing the figure: {e}"))?;
-                root.present()
-                    .map_err(|e| anyhow::anyhow!("drawing the figure: {e}"))?;
+                drawing.render(&root).map_err(|e| failed(&e))?;
+                root.present().map_err(|e| failed(&e))?;
             }
             let (small, sw, sh) = downsample(&rgb, w, h);
-            encode_png(&small, sw, sh)?
+            encode_png(&small, sw, sh)
         }
-    };
-    write_atomically(out, &bytes)
+    }
 }
 
 /// Halves an RGB image by averaging 2×2 blocks (an odd last row or column is dropped).
@@ -268,51 +275,227 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(230, 159, 0),
 ];
 
-/// One of the four panels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Panel {
-    Brdf,
-    Dop,
-    Docp,
-    Eta,
+/// How a series is drawn, in the panels and in the legend.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mark {
+    /// A line of colour `PALETTE[color]` (cycled).
+    Line {
+        /// Palette index.
+        color: usize,
+        /// Line style.
+        dash: Dash,
+    },
+    /// A filled circle of colour `PALETTE[color]` at each point.
+    Dot {
+        /// Palette index.
+        color: usize,
+    },
+    /// A cross of colour `PALETTE[color]` at each point.
+    Cross {
+        /// Palette index.
+        color: usize,
+    },
+    /// Measured points: black dots with error bars.
+    Data,
 }
 
-const PANELS: [Panel; 4] = [Panel::Brdf, Panel::Dop, Panel::Docp, Panel::Eta];
+/// How the vertical axis of a panel is chosen from the values it shows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Scale {
+    /// Logarithmic, whole decades, at most seven of them (the BRDF).
+    Log,
+    /// The principal angle of polarization: fixed ±90° (values folded into (−90°, 90°],
+    /// curves broken where they wrap).
+    Eta,
+    /// Linear, always covering `[lo, hi]` and widened for values beyond it.
+    Covering {
+        /// Lower end always shown.
+        lo: f64,
+        /// Upper end always shown.
+        hi: f64,
+    },
+    /// Linear, fitted to the values.
+    Fitted,
+    /// Linear and symmetric about zero, at least `±min`.
+    Symmetric {
+        /// Smallest half-range.
+        min: f64,
+    },
+}
 
-impl Panel {
-    fn of_params(&self, p: &PolarizationParameters) -> f64 {
-        match self {
-            Panel::Brdf => p.brdf,
-            Panel::Dop => p.dop,
-            Panel::Docp => p.docp,
-            // η is undefined where the light has no linear polarization (e.g. a
-            // depolarizing model at normal viewing): leave a gap rather than a spike.
-            Panel::Eta if p.dop * p.dop - p.docp * p.docp <= 1e-20 => f64::NAN,
-            Panel::Eta => wrap_eta(p.eta),
+/// The scale of a panel of a plotted quantity (the scan figure's four, or a Mueller
+/// element).
+pub fn scale_of(q: Quantity) -> Scale {
+    match q {
+        Quantity::Brdf => Scale::Log,
+        Quantity::Eta => Scale::Eta,
+        Quantity::Dop => Scale::Covering { lo: 0.0, hi: 1.0 },
+        Quantity::Docp => Scale::Covering { lo: -0.2, hi: 0.2 },
+        Quantity::Mueller(..) => Scale::Fitted,
+    }
+}
+
+/// The axis label of a plotted quantity, `brdf_label` for the BRDF (or BTDF).
+pub fn label_of(q: Quantity, brdf_label: &str) -> String {
+    match q {
+        Quantity::Brdf => brdf_label.into(),
+        Quantity::Dop => "P (DOP)".into(),
+        Quantity::Docp => "Pc (DOCP)".into(),
+        Quantity::Eta => "η (deg)".into(),
+        Quantity::Mueller(r, c) => format!("m{r}{c} (sr⁻¹)"),
+    }
+}
+
+/// One series of a panel: `(signed angle in degrees, value)` points drawn with `mark`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PanelSeries {
+    /// The points, in scan order for a line.
+    pub points: Vec<(f64, f64)>,
+    /// How they are drawn (not [`Mark::Data`]: measured points go in [`PanelData::data`]).
+    pub mark: Mark,
+}
+
+/// One panel of a [`Figure`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PanelData {
+    /// Vertical axis label.
+    pub label: String,
+    /// How its vertical axis is chosen.
+    pub scale: Scale,
+    /// Model lines and markers, drawn in order.
+    pub series: Vec<PanelSeries>,
+    /// Measured points `(signed angle, value ± err)`.
+    pub data: Vec<(f64, Measured)>,
+    /// A horizontal reference line (e.g. zero residual), drawn under everything.
+    pub reference: Option<f64>,
+}
+
+/// A legend entry of a [`Figure`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegendEntry {
+    /// Legend text.
+    pub label: String,
+    /// Its symbol.
+    pub mark: Mark,
+}
+
+/// A figure of stacked panels sharing one horizontal axis, the signed scattering angle:
+/// a title and legend above, a caption below. `polscat plot` (the four panels of
+/// [`draw_scan_figure`]) and `polscat fit --plot` (one panel per fitted quantity and the
+/// residuals) both draw one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Figure {
+    /// Title above the legend, if any.
+    pub title: Option<String>,
+    /// Caption below the panels, if any (wrapped to the figure width).
+    pub caption: Option<String>,
+    /// Label of the horizontal axis.
+    pub angle_label: String,
+    /// Legend entries, in order.
+    pub legend: Vec<LegendEntry>,
+    /// The panels, top to bottom.
+    pub panels: Vec<PanelData>,
+}
+
+/// The quantities of the scan figure's panels, top to bottom.
+const SCAN_PANELS: [Quantity; 4] = [Quantity::Brdf, Quantity::Dop, Quantity::Docp, Quantity::Eta];
+
+impl Figure {
+    /// The paper's scan figure: BRDF, P, Pc and η panels, one line per curve (palette
+    /// colours in order) and the measured points.
+    pub fn scan(curves: &[Curve], data: &[DataPoint], text: &FigureText) -> Self {
+        let mut legend: Vec<LegendEntry> = curves
+            .iter()
+            .enumerate()
+            .map(|(k, c)| LegendEntry {
+                label: c.label.clone(),
+                mark: Mark::Line {
+                    color: k,
+                    dash: c.dash,
+                },
+            })
+            .collect();
+        if !data.is_empty() {
+            legend.push(LegendEntry {
+                label: text.data_label.clone(),
+                mark: Mark::Data,
+            });
+        }
+        let panels = SCAN_PANELS
+            .iter()
+            .map(|&q| PanelData {
+                label: label_of(q, &text.brdf_label),
+                scale: scale_of(q),
+                series: curves
+                    .iter()
+                    .enumerate()
+                    .map(|(k, c)| PanelSeries {
+                        points: c
+                            .points
+                            .iter()
+                            .map(|(a, p)| (*a, of_params(q, p)))
+                            .collect(),
+                        mark: Mark::Line {
+                            color: k,
+                            dash: c.dash,
+                        },
+                    })
+                    .collect(),
+                data: data
+                    .iter()
+                    .filter_map(|d| Some((d.angle, of_data(q, d)?)))
+                    .collect(),
+                reference: None,
+            })
+            .collect();
+        Figure {
+            title: text.title.clone(),
+            caption: text.caption.clone(),
+            angle_label: text.angle_label.clone(),
+            legend,
+            panels,
         }
     }
 
-    fn of_data(&self, d: &DataPoint) -> Option<Measured> {
-        let m = match self {
-            Panel::Brdf => d.brdf,
-            Panel::Dop => d.dop,
-            Panel::Docp => d.docp,
-            Panel::Eta => d.eta.map(|m| Measured {
-                value: wrap_eta(m.value),
-                ..m
-            }),
-        }?;
-        m.value.is_finite().then_some(m)
+    /// The figure as SVG or PNG bytes.
+    ///
+    /// # Errors
+    /// When plotters cannot draw it or PNG encoding fails.
+    pub fn image(&self, format: ImageFormat) -> anyhow::Result<Vec<u8>> {
+        image_bytes(
+            &FigureDrawing {
+                figure: self,
+                layout: Layout::new(self, format),
+            },
+            format,
+        )
     }
+}
 
-    fn label(&self, text: &FigureText) -> String {
-        match self {
-            Panel::Brdf => text.brdf_label.clone(),
-            Panel::Dop => "P (DOP)".into(),
-            Panel::Docp => "Pc (DOCP)".into(),
-            Panel::Eta => "η (deg)".into(),
-        }
+/// A scan figure's value of quantity `q` (one of [`SCAN_PANELS`]) on a curve.
+fn of_params(q: Quantity, p: &PolarizationParameters) -> f64 {
+    match q {
+        Quantity::Brdf => p.brdf,
+        Quantity::Dop => p.dop,
+        Quantity::Docp => p.docp,
+        // η is undefined where the light has no linear polarization (e.g. a
+        // depolarizing model at normal viewing): leave a gap rather than a spike.
+        Quantity::Eta if p.dop * p.dop - p.docp * p.docp <= 1e-20 => f64::NAN,
+        Quantity::Eta => wrap_eta(p.eta),
+        Quantity::Mueller(..) => f64::NAN,
     }
+}
+
+/// A scan figure's measured value of quantity `q` at a data point, if finite.
+fn of_data(q: Quantity, d: &DataPoint) -> Option<Measured> {
+    let m = match q {
+        Quantity::Brdf => d.brdf,
+        Quantity::Dop => d.dop,
+        Quantity::Docp => d.docp,
+        Quantity::Eta => d.eta,
+        Quantity::Mueller(..) => None,
+    }?;
+    m.value.is_finite().then_some(m)
 }
 
 /// `η` folded into `(−90°, 90°]` (it is defined modulo 180°).
@@ -370,21 +553,32 @@ fn nice_ticks(lo: f64, hi: f64) -> (f64, f64, Vec<f64>) {
     (a, b, ticks)
 }
 
-/// The axis of one panel, covering every curve value and data point with its error bar.
-fn panel_axis(panel: Panel, curves: &[Curve], data: &[DataPoint]) -> Axis {
-    let mut values: Vec<f64> = curves
+/// The axis of one panel, covering every series value and data point with its error bar.
+fn panel_axis(panel: &PanelData) -> Axis {
+    let mut values: Vec<f64> = panel
+        .series
         .iter()
-        .flat_map(|c| c.points.iter().map(|(_, p)| panel.of_params(p)))
+        .flat_map(|c| c.points.iter().map(|p| p.1))
         .filter(|v| v.is_finite())
         .collect();
-    for d in data {
-        if let Some(m) = panel.of_data(d) {
-            let e = m.err.unwrap_or(0.0);
-            values.extend([m.value - e, m.value, m.value + e]);
-        }
+    for (_, m) in &panel.data {
+        let e = m.err.unwrap_or(0.0);
+        values.extend([m.value - e, m.value, m.value + e]);
     }
-    match panel {
-        Panel::Brdf => {
+    // Linear axes get a 4% margin beyond their outer ticks, so that a curve at
+    // P = 1 or η = ±90° is not hidden under the frame.
+    let padded = |lo: f64, hi: f64| {
+        let (a, b, ticks) = nice_ticks(lo, hi);
+        let pad = 0.04 * (b - a);
+        Axis {
+            lo: a - pad,
+            hi: b + pad,
+            ticks,
+            log: false,
+        }
+    };
+    match panel.scale {
+        Scale::Log => {
             let pos: Vec<f64> = values.into_iter().filter(|v| *v > 0.0).collect();
             let max = pos.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             let min = pos.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -414,34 +608,35 @@ fn panel_axis(panel: Panel, curves: &[Curve], data: &[DataPoint]) -> Axis {
                 log: true,
             }
         }
-        // Linear axes get a 4% margin beyond their outer ticks, so that a curve at
-        // P = 1 or η = ±90° is not hidden under the frame.
-        Panel::Eta => Axis {
+        Scale::Eta => Axis {
             lo: -97.2,
             hi: 97.2,
             ticks: vec![-90.0, -45.0, 0.0, 45.0, 90.0],
             log: false,
         },
-        Panel::Dop | Panel::Docp => {
-            let (dlo, dhi) = if panel == Panel::Dop {
-                (0.0, 1.0)
-            } else {
-                (-0.2, 0.2)
-            };
+        Scale::Covering { lo: dlo, hi: dhi } => {
             // Rounding puts P a few ulps above 1; only a real excess widens the axis.
             let slack = 1e-9;
             let lo = values.iter().cloned().fold(dlo, f64::min);
             let hi = values.iter().cloned().fold(dhi, f64::max);
             let lo = if lo >= dlo - slack { dlo } else { lo };
             let hi = if hi <= dhi + slack { dhi } else { hi };
-            let (a, b, ticks) = nice_ticks(lo, hi);
-            let pad = 0.04 * (b - a);
-            Axis {
-                lo: a - pad,
-                hi: b + pad,
-                ticks,
-                log: false,
+            padded(lo, hi)
+        }
+        Scale::Fitted => {
+            let lo = values.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            if lo > hi {
+                return padded(0.0, 1.0);
             }
+            // A constant gets a range of a thousandth of itself about it.
+            let mid = 0.5 * (lo + hi);
+            let half = (0.5 * (hi - lo)).max(1e-3 * mid.abs()).max(1e-9);
+            padded(mid - half, mid + half)
+        }
+        Scale::Symmetric { min } => {
+            let r = values.iter().fold(min, |r, v| r.max(v.abs()));
+            padded(-r, r)
         }
     }
 }
@@ -523,33 +718,38 @@ struct Layout {
 }
 
 impl Layout {
-    fn new(curves: &[Curve], data: &[DataPoint], text: &FigureText, format: ImageFormat) -> Self {
+    fn new(figure: &Figure, format: ImageFormat) -> Self {
         let scale = match format {
             ImageFormat::Svg => 1.0,
             // Drawn at twice the final 1.25× size, then downsampled.
             ImageFormat::Png => 2.5,
         };
         let px = |v: f64| (v * scale).round() as u32;
-        let entries = curves.len() + usize::from(!data.is_empty());
+        let entries = figure.legend.len();
         let legend_columns = if entries > 3 { 2 } else { 1 };
         let legend_rows = entries.div_ceil(legend_columns) as u32;
-        let caption_lines = text
+        let caption_lines = figure
             .caption
             .as_deref()
             .map(|c| wrap(c, 112))
             .unwrap_or_default();
         let header =
-            px(if text.title.is_some() { 34.0 } else { 10.0 } + 21.0 * legend_rows as f64 + 6.0);
+            px(if figure.title.is_some() { 34.0 } else { 10.0 } + 21.0 * legend_rows as f64 + 6.0);
         let panel = px(175.0);
         let x_axis = px(44.0);
         let bottom = px(8.0 + 18.0 * caption_lines.len() as f64 + 6.0);
         let width = px(760.0);
-        let height = header + 4 * panel + x_axis + bottom;
+        let height = header + figure.panels.len() as u32 * panel + x_axis + bottom;
         // The x axis covers the scan (and the data), widened to multiples of 30°.
-        let mut xs: Vec<f64> = curves
+        let mut xs: Vec<f64> = figure
+            .panels
             .iter()
-            .flat_map(|c| c.points.iter().map(|(a, _)| *a))
-            .chain(data.iter().map(|d| d.angle))
+            .flat_map(|p| {
+                p.series
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|(a, _)| *a))
+                    .chain(p.data.iter().map(|(a, _)| *a))
+            })
             .collect();
         xs.retain(|x| x.is_finite());
         let xmin = xs.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -675,63 +875,91 @@ impl<R> ValueFormatter<f64> for Ticked<R> {
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
+/// A [`Figure`] with its layout for one image format.
+struct FigureDrawing<'a> {
+    figure: &'a Figure,
+    layout: Layout,
+}
+
+impl Drawing for FigureDrawing<'_> {
+    fn size(&self) -> (u32, u32) {
+        (self.layout.width, self.layout.height)
+    }
+
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        render(root, &self.layout, self.figure)
+    }
+}
+
+/// The legend symbol of `mark` on `area`, in a box from `x0` 36 px wide centred at `ym`.
+fn draw_legend_mark<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    mark: Mark,
+    (x0, ym): (i32, i32),
+    scale: f64,
+) -> DrawResult<DB> {
+    let px = |v: f64| (v * scale).round() as i32;
+    match mark {
+        Mark::Line { color, dash } => {
+            let style = stroke(PALETTE[color % PALETTE.len()], scale);
+            let seg = vec![(x0, ym), (x0 + px(36.0), ym)];
+            match dash_lengths(dash, scale) {
+                None => area.draw(&PathElement::new(seg, style)),
+                Some((d, g)) => area.draw(&DashedPathElement::new(seg, d, g, style)),
+            }
+        }
+        Mark::Data => {
+            let xm = x0 + px(18.0);
+            area.draw(&PathElement::new(
+                vec![(xm, ym - px(7.0)), (xm, ym + px(7.0))],
+                BLACK.stroke_width(1),
+            ))?;
+            area.draw(&Circle::new((xm, ym), px(3.2), BLACK.filled()))
+        }
+        Mark::Dot { color } => area.draw(&Circle::new(
+            (x0 + px(18.0), ym),
+            px(3.2),
+            PALETTE[color % PALETTE.len()].filled(),
+        )),
+        Mark::Cross { color } => area.draw(&Cross::new(
+            (x0 + px(18.0), ym),
+            px(4.0),
+            stroke(PALETTE[color % PALETTE.len()], scale),
+        )),
+    }
+}
+
 fn render<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     layout: &Layout,
-    curves: &[Curve],
-    data: &[DataPoint],
-    text: &FigureText,
+    figure: &Figure,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
+    let n = figure.panels.len() as u32;
     let (header, rest) = root.split_vertically(layout.header);
-    let (panels_area, footer) = rest.split_vertically(4 * layout.panel + layout.x_axis);
+    let (panels_area, footer) = rest.split_vertically(n * layout.panel + layout.x_axis);
     let left = layout.px(95.0);
     let right = layout.px(22.0);
 
     // Title and legend.
     let mut y = layout.px(8.0);
-    if let Some(title) = &text.title {
+    if let Some(title) = &figure.title {
         header.draw_text(title, &layout.font(19.0), (left, y))?;
         y += layout.px(26.0);
     }
     let col_width = (layout.width as i32 - left - right) / layout.legend_columns as i32;
-    let mut entry = 0usize;
-    let legend_pos = |entry: usize| {
+    for (entry, e) in figure.legend.iter().enumerate() {
         let row = entry as i32 / layout.legend_columns as i32;
         let col = entry as i32 % layout.legend_columns as i32;
-        (left + col * col_width, y + row * layout.px(21.0))
-    };
-    for (k, c) in curves.iter().enumerate() {
-        let (x0, y0) = legend_pos(entry);
-        let ym = y0 + layout.px(8.0);
-        let style = stroke(PALETTE[k % PALETTE.len()], layout.scale);
-        let seg = vec![(x0, ym), (x0 + layout.px(36.0), ym)];
-        match dash_lengths(c.dash, layout.scale) {
-            None => header.draw(&PathElement::new(seg, style))?,
-            Some((d, g)) => header.draw(&DashedPathElement::new(seg, d, g, style))?,
-        }
-        header.draw_text(&c.label, &layout.font(15.0), (x0 + layout.px(44.0), y0))?;
-        entry += 1;
-    }
-    if !data.is_empty() {
-        let (x0, y0) = legend_pos(entry);
-        let ym = y0 + layout.px(8.0);
-        let xm = x0 + layout.px(18.0);
-        header.draw(&PathElement::new(
-            vec![(xm, ym - layout.px(7.0)), (xm, ym + layout.px(7.0))],
-            BLACK.stroke_width(1),
-        ))?;
-        header.draw(&Circle::new((xm, ym), layout.px(3.2), BLACK.filled()))?;
-        header.draw_text(
-            &text.data_label,
-            &layout.font(15.0),
-            (x0 + layout.px(44.0), y0),
-        )?;
+        let (x0, y0) = (left + col * col_width, y + row * layout.px(21.0));
+        draw_legend_mark(&header, e.mark, (x0, y0 + layout.px(8.0)), layout.scale)?;
+        header.draw_text(&e.label, &layout.font(15.0), (x0 + layout.px(44.0), y0))?;
     }
 
-    // The four panels.
+    // The panels, the last with the angle axis.
     let p = layout.panel as i32;
-    let areas = panels_area.split_by_breakpoints([] as [i32; 0], [p, 2 * p, 3 * p]);
+    let breaks: Vec<i32> = (1..n as i32).map(|k| k * p).collect();
+    let areas = panels_area.split_by_breakpoints([] as [i32; 0], breaks);
     let x_ticks: Vec<f64> = {
         let (a, b) = layout.x_range;
         let step = if b - a > 60.0 { 30.0 } else { 10.0 };
@@ -739,9 +967,9 @@ fn render<DB: DrawingBackend>(
         let last = (b / step).floor() as i64;
         (first..=last).map(|k| k as f64 * step).collect()
     };
-    for (i, (panel, area)) in PANELS.iter().zip(areas.iter()).enumerate() {
-        let axis = panel_axis(*panel, curves, data);
-        let last = i == PANELS.len() - 1;
+    for (i, (panel, area)) in figure.panels.iter().zip(areas.iter()).enumerate() {
+        let axis = panel_axis(panel);
+        let last = i + 1 == figure.panels.len();
         let x_spec = Ticked {
             inner: RangedCoordf64::from(layout.x_range.0..layout.x_range.1),
             ticks: x_ticks.clone(),
@@ -754,20 +982,21 @@ fn render<DB: DrawingBackend>(
             .margin_bottom(layout.px(if last { 0.0 } else { 7.0 }))
             .x_label_area_size(if last { layout.x_axis } else { 0 })
             .y_label_area_size(left - layout.px(8.0));
+        let x_label = last.then_some(figure.angle_label.as_str());
         if axis.log {
             let y_spec = Ticked {
                 inner: LogCoord::from((axis.lo..axis.hi).log_scale()),
                 ticks: axis.ticks.clone(),
             };
             let mut chart = builder.build_cartesian_2d(x_spec, y_spec)?;
-            draw_panel(&mut chart, *panel, &axis, layout, curves, data, text, last)?;
+            draw_panel(&mut chart, panel, &axis, layout, x_label)?;
         } else {
             let y_spec = Ticked {
                 inner: RangedCoordf64::from(axis.lo..axis.hi),
                 ticks: axis.ticks.clone(),
             };
             let mut chart = builder.build_cartesian_2d(x_spec, y_spec)?;
-            draw_panel(&mut chart, *panel, &axis, layout, curves, data, text, last)?;
+            draw_panel(&mut chart, panel, &axis, layout, x_label)?;
         }
     }
 
@@ -780,16 +1009,14 @@ fn render<DB: DrawingBackend>(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
+/// One panel: grid and axes (tick labels and `x_label` on the bottom panel only), the
+/// reference line, the series, the measured points with error bars, a frame.
 fn draw_panel<DB, X, Y>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
-    panel: Panel,
+    panel: &PanelData,
     axis: &Axis,
     layout: &Layout,
-    curves: &[Curve],
-    data: &[DataPoint],
-    text: &FigureText,
-    last: bool,
+    x_label: Option<&str>,
 ) -> DrawResult<DB>
 where
     DB: DrawingBackend,
@@ -797,6 +1024,7 @@ where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let grid = RGBColor(225, 225, 225);
+    let last = x_label.is_some();
     let x_fmt = |v: &f64| if last { tick_label(*v) } else { String::new() };
     let y_fmt = |v: &f64| {
         if axis.log {
@@ -805,7 +1033,6 @@ where
             tick_label(*v)
         }
     };
-    let y_label = panel.label(text);
     let mut mesh = chart.configure_mesh();
     mesh.bold_line_style(grid.stroke_width(1))
         .light_line_style(TRANSPARENT)
@@ -814,39 +1041,69 @@ where
         .y_label_formatter(&y_fmt)
         .label_style(layout.font(15.0))
         .axis_desc_style(layout.font(16.5))
-        .y_desc(y_label.as_str())
+        .y_desc(panel.label.as_str())
         .set_all_tick_mark_size(layout.px(4.0));
-    let x_desc = text.angle_label.clone();
-    if last {
-        mesh.x_desc(x_desc.as_str());
+    if let Some(label) = x_label {
+        mesh.x_desc(label);
     }
     mesh.draw()?;
 
-    for (k, c) in curves.iter().enumerate() {
-        let style = stroke(PALETTE[k % PALETTE.len()], layout.scale);
-        let pts: Vec<(f64, f64)> = c
-            .points
-            .iter()
-            .map(|(a, p)| (*a, panel.of_params(p)))
-            .collect();
-        for line in clipped_polylines(&pts, axis, panel == Panel::Eta) {
-            match dash_lengths(c.dash, layout.scale) {
-                None => {
-                    chart.draw_series(std::iter::once(PathElement::new(line, style)))?;
-                }
-                Some((d, g)) => {
-                    chart.draw_series(DashedLineSeries::new(line, d, g, style))?;
+    let (x0, x1) = layout.x_range;
+    if let Some(v) = panel.reference {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(x0, v), (x1, v)],
+            BLACK.stroke_width(1),
+        )))?;
+    }
+    let eta = panel.scale == Scale::Eta;
+    let value = |v: f64| if eta { wrap_eta(v) } else { v };
+    let inside = |v: f64| v.is_finite() && v >= axis.lo && v <= axis.hi && (!axis.log || v > 0.0);
+    for c in &panel.series {
+        let pts: Vec<(f64, f64)> = c.points.iter().map(|&(a, v)| (a, value(v))).collect();
+        match c.mark {
+            Mark::Line { color, dash } => {
+                let style = stroke(PALETTE[color % PALETTE.len()], layout.scale);
+                for line in clipped_polylines(&pts, axis, eta) {
+                    match dash_lengths(dash, layout.scale) {
+                        None => {
+                            chart.draw_series(std::iter::once(PathElement::new(line, style)))?;
+                        }
+                        Some((d, g)) => {
+                            chart.draw_series(DashedLineSeries::new(line, d, g, style))?;
+                        }
+                    }
                 }
             }
+            Mark::Dot { color } => {
+                let fill = PALETTE[color % PALETTE.len()].filled();
+                chart.draw_series(
+                    pts.iter()
+                        .filter(|p| inside(p.1))
+                        .map(|&p| Circle::new(p, layout.px(2.4), fill)),
+                )?;
+            }
+            Mark::Cross { color } => {
+                let style = stroke(PALETTE[color % PALETTE.len()], layout.scale);
+                chart.draw_series(
+                    pts.iter()
+                        .filter(|p| inside(p.1))
+                        .map(|&p| Cross::new(p, layout.px(3.5), style)),
+                )?;
+            }
+            // Measured points are drawn from `panel.data`.
+            Mark::Data => {}
         }
     }
 
     let bar = BLACK.stroke_width(1);
     let r = layout.px(3.2);
     let cap = layout.px(6.0) as u32;
-    for d in data {
-        let Some(m) = panel.of_data(d) else { continue };
-        if axis.log && m.value <= 0.0 {
+    for &(angle, m) in &panel.data {
+        let m = Measured {
+            value: value(m.value),
+            ..m
+        };
+        if !m.value.is_finite() || (axis.log && m.value <= 0.0) {
             continue;
         }
         let v = m.value.clamp(axis.lo, axis.hi);
@@ -854,18 +1111,13 @@ where
             let lo = (m.value - e).clamp(axis.lo, axis.hi);
             let hi = (m.value + e).clamp(axis.lo, axis.hi);
             chart.draw_series(std::iter::once(ErrorBar::new_vertical(
-                d.angle, lo, v, hi, bar, cap,
+                angle, lo, v, hi, bar, cap,
             )))?;
         }
-        chart.draw_series(std::iter::once(Circle::new(
-            (d.angle, v),
-            r,
-            BLACK.filled(),
-        )))?;
+        chart.draw_series(std::iter::once(Circle::new((angle, v), r, BLACK.filled())))?;
     }
 
     // A frame around the plotting area.
-    let (x0, x1) = layout.x_range;
     chart.draw_series(std::iter::once(PathElement::new(
         vec![
             (x0, axis.lo),
@@ -914,7 +1166,6 @@ pub struct LineChart {
 /// A bad extension or an unwritable output.
 pub fn draw_line_chart(chart: &LineChart, out: &Path) -> anyhow::Result<()> {
     let format = ImageFormat::of(out)?;
-    register_font();
     let scale = match format {
         ImageFormat::Svg => 1.0,
         ImageFormat::Png => 2.5,
@@ -936,50 +1187,45 @@ pub fn draw_line_chart(chart: &LineChart, out: &Path) -> anyhow::Result<()> {
         + 6.0);
     let (width, plot_h) = (px(640.0), px(420.0));
     let footer = px(8.0 + 18.0 * caption_lines.len() as f64 + 6.0);
-    let height = header + plot_h + footer;
-    let draw = |root: DrawingArea<_, Shift>| -> anyhow::Result<()> {
+    let drawing = LineChartDrawing {
+        chart,
+        scale,
+        size: (width, header + plot_h + footer),
+        header,
+        plot_h,
+        legend_columns,
+        caption_lines,
+    };
+    write_atomically(out, &image_bytes(&drawing, format)?)
+}
+
+/// A [`LineChart`] with its layout for one image format.
+struct LineChartDrawing<'a> {
+    chart: &'a LineChart,
+    scale: f64,
+    size: (u32, u32),
+    header: u32,
+    plot_h: u32,
+    legend_columns: usize,
+    caption_lines: Vec<String>,
+}
+
+impl Drawing for LineChartDrawing<'_> {
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         render_line_chart(
-            &root,
-            chart,
-            scale,
-            header,
-            plot_h,
-            legend_columns,
-            &caption_lines,
+            root,
+            self.chart,
+            self.scale,
+            self.header,
+            self.plot_h,
+            self.legend_columns,
+            &self.caption_lines,
         )
-        .map_err(|e| anyhow::anyhow!("drawing the figure: {e}"))?;
-        root.present()
-            .map_err(|e| anyhow::anyhow!("drawing the figure: {e}"))
-    };
-    let bytes = match format {
-        ImageFormat::Svg => {
-            let mut svg = String::new();
-            draw(SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area())?;
-            svg.into_bytes()
-        }
-        ImageFormat::Png => {
-            let mut rgb = vec![0u8; width as usize * height as usize * 3];
-            {
-                let root =
-                    BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
-                render_line_chart(
-                    &root,
-                    chart,
-                    scale,
-                    header,
-                    plot_h,
-                    legend_columns,
-                    &caption_lines,
-                )
-                .map_err(|e| anyhow::anyhow!("drawing the figure: {e}"))?;
-                root.present()
-                    .map_err(|e| anyhow::anyhow!("drawing the figure: {e}"))?;
-            }
-            let (small, sw, sh) = downsample(&rgb, width, height);
-            encode_png(&small, sw, sh)?
-        }
-    };
-    write_atomically(out, &bytes)
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1353,6 +1599,64 @@ mod tests {
             true,
         );
         assert_eq!(lines.len(), 2);
+    }
+
+    fn panel(scale: Scale, values: &[f64]) -> PanelData {
+        PanelData {
+            label: String::new(),
+            scale,
+            series: vec![PanelSeries {
+                points: values
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &v)| (k as f64, v))
+                    .collect(),
+                mark: Mark::Dot { color: 0 },
+            }],
+            data: Vec::new(),
+            reference: None,
+        }
+    }
+
+    #[test]
+    fn residual_axis_is_symmetric_and_spans_at_least_three_sigma() {
+        let small = panel_axis(&panel(Scale::Symmetric { min: 3.0 }, &[0.5, -1.0]));
+        assert_eq!(small.lo, -small.hi);
+        assert!(small.hi >= 3.0 && small.hi < 5.0, "{small:?}");
+        let large = panel_axis(&panel(Scale::Symmetric { min: 3.0 }, &[7.5, -1.0]));
+        assert_eq!(large.lo, -large.hi);
+        assert!(large.hi >= 7.5, "{large:?}");
+    }
+
+    #[test]
+    fn fitted_axis_of_a_constant_has_a_range_about_it() {
+        let a = panel_axis(&panel(Scale::Fitted, &[0.25, 0.25]));
+        assert!(a.lo < 0.25 && a.hi > 0.25 && a.hi - a.lo < 0.01, "{a:?}");
+        assert!(a.ticks.len() >= 2);
+        let z = panel_axis(&panel(Scale::Fitted, &[0.0]));
+        assert!(z.lo < 0.0 && z.hi > 0.0, "{z:?}");
+    }
+
+    #[test]
+    fn the_scan_figure_has_the_four_panels_and_a_legend_entry_per_curve_and_data() {
+        let p = PolarizationParameters::of(&Stokes::new(1.0, 0.5, 0.0, 0.0));
+        let curves = [Curve::new("a", vec![(0.0, p), (10.0, p)])];
+        let data = [DataPoint {
+            angle: 5.0,
+            dop: Some(Measured {
+                value: 0.4,
+                err: Some(0.1),
+            }),
+            ..DataPoint::default()
+        }];
+        let f = Figure::scan(&curves, &data, &FigureText::default());
+        let labels: Vec<&str> = f.panels.iter().map(|p| p.label.as_str()).collect();
+        assert_eq!(labels, ["BRDF (sr⁻¹)", "P (DOP)", "Pc (DOCP)", "η (deg)"]);
+        assert_eq!(f.legend.len(), 2);
+        assert_eq!(f.legend[1].mark, Mark::Data);
+        // The point measured only P is drawn in the P panel only.
+        let with_data: Vec<usize> = f.panels.iter().map(|p| p.data.len()).collect();
+        assert_eq!(with_data, [0, 1, 0, 0]);
     }
 
     #[test]

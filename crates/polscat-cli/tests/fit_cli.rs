@@ -89,6 +89,22 @@ fn fitting_the_demo_scan_writes_the_fitted_model_the_report_and_the_figure() {
 
     let svg = std::fs::read_to_string(&figure).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("residual"));
+    // Drawn by `polscat plot`'s renderer: its panel labels, the bundled font's family,
+    // a legend with the data, the fit and each quantity's residuals.
+    for text in [
+        "BRDF (sr⁻¹)",
+        "P (DOP)",
+        "η (deg)",
+        "residual (σ)",
+        "scattering angle θs (deg)",
+        "brdf residual",
+        "dop residual",
+        "eta residual",
+        "χ²/dof = ",
+        "font-family=\"sans-serif\"",
+    ] {
+        assert!(svg.contains(text), "{text} missing from the fit figure");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
