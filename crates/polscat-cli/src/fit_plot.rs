@@ -115,6 +115,7 @@ pub fn fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<Figur
                 })
                 .collect(),
             reference: None,
+            series_over_data: true,
         });
         // Residuals in standard errors, one colour per quantity.
         let color = FIT_COLOR + 1 + k;
@@ -136,6 +137,7 @@ pub fn fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<Figur
         series: residuals,
         data: Vec::new(),
         reference: Some(0.0),
+        series_over_data: false,
     });
     Ok(Figure {
         title: Some(format!(

@@ -368,6 +368,9 @@ pub struct PanelData {
     pub data: Vec<(f64, Measured)>,
     /// A horizontal reference line (e.g. zero residual), drawn under everything.
     pub reference: Option<f64>,
+    /// Whether the series are drawn over the measured points (a fitted model among dense
+    /// data) rather than under them.
+    pub series_over_data: bool,
 }
 
 /// A legend entry of a [`Figure`].
@@ -446,6 +449,7 @@ impl Figure {
                     .filter_map(|d| Some((d.angle, of_data(q, d)?)))
                     .collect(),
                 reference: None,
+                series_over_data: false,
             })
             .collect();
         Figure {
@@ -1058,63 +1062,75 @@ where
     let eta = panel.scale == Scale::Eta;
     let value = |v: f64| if eta { wrap_eta(v) } else { v };
     let inside = |v: f64| v.is_finite() && v >= axis.lo && v <= axis.hi && (!axis.log || v > 0.0);
-    for c in &panel.series {
-        let pts: Vec<(f64, f64)> = c.points.iter().map(|&(a, v)| (a, value(v))).collect();
-        match c.mark {
-            Mark::Line { color, dash } => {
-                let style = stroke(PALETTE[color % PALETTE.len()], layout.scale);
-                for line in clipped_polylines(&pts, axis, eta) {
-                    match dash_lengths(dash, layout.scale) {
-                        None => {
-                            chart.draw_series(std::iter::once(PathElement::new(line, style)))?;
-                        }
-                        Some((d, g)) => {
-                            chart.draw_series(DashedLineSeries::new(line, d, g, style))?;
-                        }
-                    }
-                }
-            }
-            Mark::Dot { color } => {
-                let fill = PALETTE[color % PALETTE.len()].filled();
-                chart.draw_series(
-                    pts.iter()
-                        .filter(|p| inside(p.1))
-                        .map(|&p| Circle::new(p, layout.px(2.4), fill)),
-                )?;
-            }
-            Mark::Cross { color } => {
-                let style = stroke(PALETTE[color % PALETTE.len()], layout.scale);
-                chart.draw_series(
-                    pts.iter()
-                        .filter(|p| inside(p.1))
-                        .map(|&p| Cross::new(p, layout.px(3.5), style)),
-                )?;
-            }
-            // Measured points are drawn from `panel.data`.
-            Mark::Data => {}
-        }
-    }
-
+    // Series under the measured points, or over them.
+    let layers = if panel.series_over_data {
+        [false, true]
+    } else {
+        [true, false]
+    };
     let bar = BLACK.stroke_width(1);
     let r = layout.px(3.2);
     let cap = layout.px(6.0) as u32;
-    for &(angle, m) in &panel.data {
-        let m = Measured {
-            value: value(m.value),
-            ..m
-        };
-        if !m.value.is_finite() || (axis.log && m.value <= 0.0) {
-            continue;
+    for series_layer in layers {
+        if series_layer {
+            for c in &panel.series {
+                let pts: Vec<(f64, f64)> = c.points.iter().map(|&(a, v)| (a, value(v))).collect();
+                match c.mark {
+                    Mark::Line { color, dash } => {
+                        let style = stroke(PALETTE[color % PALETTE.len()], layout.scale);
+                        for line in clipped_polylines(&pts, axis, eta) {
+                            match dash_lengths(dash, layout.scale) {
+                                None => {
+                                    chart.draw_series(std::iter::once(PathElement::new(
+                                        line, style,
+                                    )))?;
+                                }
+                                Some((d, g)) => {
+                                    chart.draw_series(DashedLineSeries::new(line, d, g, style))?;
+                                }
+                            }
+                        }
+                    }
+                    Mark::Dot { color } => {
+                        let fill = PALETTE[color % PALETTE.len()].filled();
+                        chart.draw_series(
+                            pts.iter()
+                                .filter(|p| inside(p.1))
+                                .map(|&p| Circle::new(p, layout.px(2.4), fill)),
+                        )?;
+                    }
+                    Mark::Cross { color } => {
+                        let style = stroke(PALETTE[color % PALETTE.len()], layout.scale);
+                        chart.draw_series(
+                            pts.iter()
+                                .filter(|p| inside(p.1))
+                                .map(|&p| Cross::new(p, layout.px(3.5), style)),
+                        )?;
+                    }
+                    // Measured points are drawn from `panel.data`.
+                    Mark::Data => {}
+                }
+            }
+        } else {
+            for &(angle, m) in &panel.data {
+                let m = Measured {
+                    value: value(m.value),
+                    ..m
+                };
+                if !m.value.is_finite() || (axis.log && m.value <= 0.0) {
+                    continue;
+                }
+                let v = m.value.clamp(axis.lo, axis.hi);
+                if let Some(e) = m.err {
+                    let lo = (m.value - e).clamp(axis.lo, axis.hi);
+                    let hi = (m.value + e).clamp(axis.lo, axis.hi);
+                    chart.draw_series(std::iter::once(ErrorBar::new_vertical(
+                        angle, lo, v, hi, bar, cap,
+                    )))?;
+                }
+                chart.draw_series(std::iter::once(Circle::new((angle, v), r, BLACK.filled())))?;
+            }
         }
-        let v = m.value.clamp(axis.lo, axis.hi);
-        if let Some(e) = m.err {
-            let lo = (m.value - e).clamp(axis.lo, axis.hi);
-            let hi = (m.value + e).clamp(axis.lo, axis.hi);
-            chart.draw_series(std::iter::once(ErrorBar::new_vertical(
-                angle, lo, v, hi, bar, cap,
-            )))?;
-        }
-        chart.draw_series(std::iter::once(Circle::new((angle, v), r, BLACK.filled())))?;
     }
 
     // A frame around the plotting area.
@@ -1615,6 +1631,7 @@ mod tests {
             }],
             data: Vec::new(),
             reference: None,
+            series_over_data: false,
         }
     }
 
