@@ -791,10 +791,11 @@ mod tests {
                 exact.error < 1e-9 && r.error < 1e-2 * exact.stokes[0],
                 "{r:?}"
             );
-            // rms 0.001 shifts values by about 1e-4 of themselves (the pointwise test).
+            // rms 0.001 shifts values by about 1e-4 of themselves (the pointwise test); the
+            // Monte Carlo part of the error is a standard error: allow three.
             let d = (r.stokes[0] - exact.stokes[0]).abs();
             assert!(
-                d <= r.error + exact.error + 1e-4 * exact.stokes[0],
+                d <= 3.0 * r.error + exact.error + 1e-4 * exact.stokes[0],
                 "θi = {deg}: {} vs {} (error {})",
                 r.stokes[0],
                 exact.stokes[0],
