@@ -506,3 +506,46 @@ fn quasi_random_pairs_reach_the_error_of_ten_times_as_many_independent_pairs() {
         "{cases} cases: var(5000 independent) / var(512 quasi-random) = {ratio}"
     );
 }
+
+#[test]
+fn quasi_random_and_independent_pairs_estimate_the_same_mueller_matrix() {
+    // The smooth map with its weights and the shared exit facets must leave the estimator
+    // unbiased: against many exact (rejection-sampled) independent pairs, every element
+    // agrees within five combined standard errors, for both slope families and phase
+    // functions, in and out of the plane of incidence.
+    for (family, rms, phase) in [
+        ("exponential", 2.0, "rayleigh-hg"),
+        ("exponential", 2.0, "hg"),
+        ("gaussian", 0.5, "rayleigh-hg"),
+    ] {
+        let m = rough(1.5, family, rms, phase, 4096);
+        let quasi = mc_component(&m).with_seed(7);
+        let exact = quasi.with_samples(100_000).with_qmc(false);
+        let mut worst: f64 = 0.0;
+        for g in geometries() {
+            let (a, b) = (quasi.estimate(&g), exact.estimate(&g));
+            for r in 0..4 {
+                for c in 0..4 {
+                    let se = a.stderr[(r, c)].hypot(b.stderr[(r, c)]);
+                    if se == 0.0 {
+                        assert_eq!(a.value[(r, c)], 0.0);
+                        assert_eq!(b.value[(r, c)], 0.0);
+                        continue;
+                    }
+                    let z = (a.value[(r, c)] - b.value[(r, c)]) / se;
+                    worst = worst.max(z.abs());
+                    assert!(
+                        z.abs() < 5.0,
+                        "{family} {rms} {phase} {g:?} m{r}{c}: {} vs {} (z = {z})",
+                        a.value[(r, c)],
+                        b.value[(r, c)]
+                    );
+                }
+            }
+        }
+        assert!(
+            worst > 0.5,
+            "{family} {phase}: suspiciously close ({worst})"
+        );
+    }
+}
