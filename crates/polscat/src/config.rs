@@ -296,7 +296,7 @@ pub const COMPONENTS: &[ComponentSpec] = &[
             p("reflectance", "reflectance rho of the multiply scattering bulk", "", ParamKind::Number(UNIT), Default::Required),
             p("samples", "facet-normal pairs per geometry", "", ParamKind::Integer(SAMPLE_COUNT), Default::Number(5000.0)),
             p("seed", "random seed; the same seed gives the same result on any number of threads", "", ParamKind::Integer(SEED), Default::Number(1.0)),
-            p("sampling", "\"quasi-random\": Owen-scrambled Sobol points through a smooth weighted facet map, each exit facet shared by two pairs, in 16 replicates; 512 samples are as precise as 5000 independent pairs on CARC, best at 16 times a power of two (from 64 samples on; fewer are independent pairs); \"independent\": independent pairs, as in the paper", "", ParamKind::Choice(&["quasi-random", "independent"]), Default::Name("quasi-random")),
+            p("sampling", "\"quasi-random\": Owen-scrambled Sobol points through a smooth weighted facet map, each exit facet shared by two pairs (four with phase = \"hg\"), in 16 replicates; 512 samples (1024 with \"hg\") are as precise as 5000 independent pairs on CARC, best at 16 times a power of two (from 64 samples on; fewer are independent pairs); \"independent\": independent pairs, as in the paper", "", ParamKind::Choice(&["quasi-random", "independent"]), Default::Name("quasi-random")),
             WEIGHT,
         ],
     },

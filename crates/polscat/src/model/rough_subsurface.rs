@@ -37,14 +37,16 @@
 //!   rejection-free map of [`SmoothVisibleSlopes`] (the slope along the ray's azimuth from
 //!   a per-direction table of its marginal law, the slope across it from a universal table
 //!   of its conditional law) and carries the map's importance weight, which keeps every
-//!   estimate exactly unbiased. The four uniforms of
-//!   a pair are one point of Sobol's sequence (dimensions 0–1 the incident facet, 2–3 the
-//!   exit facet), Owen-scrambled independently in each of 16 replicates; pair `i` is point
-//!   `i / 16` of replicate `i mod 16`. The standard error is that of the mean of the 16
-//!   independent replicates. On the CARC parameters this gives ≈ 90× (polarized phase
-//!   function) and ≈ 20× (`hg`) lower variance than independent pairs at 5000 pairs; the
-//!   nets are complete, and best, when the pairs are 16 times a power of two. In the
-//!   plane of incidence each pair is also averaged with its mirror image.
+//!   estimate exactly unbiased. The four uniforms of a pair are one point of Sobol's
+//!   sequence (dimensions 0–1 the incident facet, 2–3 the exit facet), Owen-scrambled
+//!   independently in each of 16 replicates; pair `i` is point `i / 16` of replicate
+//!   `i mod 16`, and consecutive pairs of a replicate share one exit facet ([`FANOUT`],
+//!   [`FANOUT_HG`]): the interaction of the two facets dominates what variance remains, and
+//!   the incident facets cost nothing per geometry. The standard error is that of the mean
+//!   of the 16 independent replicates. On the CARC parameters 512 pairs (polarized phase
+//!   function) or 1024 (`hg`) are as precise as 5000 independent pairs, at 0.07–0.08 of
+//!   their time; the nets are complete, and best, when the pairs are 16 times a power of
+//!   two. In the plane of incidence each pair is also averaged with its mirror image.
 //!   [`RoughSubsurface::with_qmc`]`(false)` gives plain independent pairs (each facet
 //!   exact by rejection), with the error from their sample variance.
 
@@ -72,14 +74,19 @@ const _: () = assert!(REPLICATES.is_power_of_two());
 
 /// With quasi-random points, the number of consecutive pairs of a replicate that share one
 /// exit facet (each with its own incident facet, which costs nothing per geometry: the
-/// incident side is drawn once per angle of incidence). Measured on the CARC parameters
-/// (`examples/mc_efficiency.rs`): once the points integrate each side well, most of the
-/// remaining variance is the interaction of the two facets, which more pairs integrate
-/// better; the exit facet, its refraction and Jones matrix are ⅔ of the cost of a pair. At
-/// the error of 5000 independent pairs, sharing each exit facet between 2 pairs costs 0.07
-/// (polarized phase function) and 0.08 (`hg`) of their time against 0.10 and 0.15 without
-/// sharing; 4 and 8 lose again on the polarized phase function.
+/// incident side is drawn once per angle of incidence), for the polarized phase function
+/// ([`FANOUT_HG`] for the depolarizing one). Measured on the CARC parameters
+/// (`examples/mc_efficiency.rs`, 100 seeds): once the points integrate each side well, most
+/// of the remaining variance is the interaction of the two facets, which more pairs
+/// integrate better; the exit facet, its refraction and Jones matrix are ⅔ of the cost of a
+/// pair. At the error of 5000 independent pairs, sharing each exit facet between 2 pairs
+/// costs 0.07 of their time against 0.10 without sharing and 0.08 with 4.
 const FANOUT: usize = 2;
+
+/// [`FANOUT`] for `phase = "hg"`, whose single scattering couples the two crossings only
+/// through their intensities: 4 pairs per exit facet reach the error of 5000 independent
+/// pairs at 0.07 of their time, against 0.10 with 2 and 0.15 with 1.
+const FANOUT_HG: usize = 4;
 
 /// Direction numbers of the first four dimensions of Sobol's sequence, 32 bits: dimension
 /// 0 is van der Corput's; 1–3 follow the primitive polynomials `x + 1`, `x² + x + 1`,
@@ -686,12 +693,12 @@ impl RoughSubsurface {
     }
 
     /// How many incident facets of a replicate share each of its exit facets: [`FANOUT`]
-    /// with quasi-random points, 1 for independent pairs.
+    /// or [`FANOUT_HG`] with quasi-random points, 1 for independent pairs.
     fn fanout(&self) -> usize {
-        if self.uses_qmc() {
-            FANOUT
-        } else {
-            1
+        match (self.uses_qmc(), self.phase.kind) {
+            (false, _) => 1,
+            (true, PhaseKind::RayleighHg) => FANOUT,
+            (true, PhaseKind::Hg) => FANOUT_HG,
         }
     }
 
