@@ -85,7 +85,7 @@ const FANOUT: usize = 2;
 
 /// [`FANOUT`] for `phase = "hg"`, whose single scattering couples the two crossings only
 /// through their intensities: 4 pairs per exit facet reach the error of 5000 independent
-/// pairs at 0.07 of their time, against 0.10 with 2 and 0.15 with 1.
+/// pairs at 0.07–0.08 of their time, against ≈ 0.10 with 2 and 0.15 with 1.
 const FANOUT_HG: usize = 4;
 
 /// Direction numbers of the first four dimensions of Sobol's sequence, 32 bits: dimension
