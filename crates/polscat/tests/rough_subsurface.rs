@@ -553,3 +553,55 @@ fn quasi_random_and_independent_pairs_estimate_the_same_mueller_matrix() {
         );
     }
 }
+
+#[test]
+fn extreme_parameters_give_finite_estimates() {
+    // Every index, slope width and asymmetry a model file may hold, with quasi-random and
+    // independent pairs: finite values and errors, non-negative m00, |m0k| ≤ m00.
+    let edges = [
+        (89.99, 90.0, 0.0),
+        (0.0, 0.0, 0.0),
+        (0.0, 90.0, 33.0),
+        (45.0, 30.0, 135.0),
+        (89.9, -89.9, 0.0),
+    ];
+    let check = |m: &Model, what: &str| {
+        for &(ti, ts, ps) in &edges {
+            let g = Geometry::from_degrees(ti, ts, ps).unwrap();
+            let e = m.estimate(&g);
+            assert!(
+                e.value.iter().chain(e.stderr.iter()).all(|x| x.is_finite()),
+                "{what} at {ti} {ts} {ps}: {}",
+                e.value
+            );
+            assert!(e.value[(0, 0)] >= 0.0, "{what}");
+            for k in 1..4 {
+                assert!(
+                    e.value[(0, k)].abs() <= e.value[(0, 0)] * (1.0 + 1e-12) + 1e-300,
+                    "{what}: {}",
+                    e.value
+                );
+            }
+        }
+    };
+    for family in ["gaussian", "exponential"] {
+        for phase in ["rayleigh-hg", "hg"] {
+            for n in [0.5, 1.0, 1.0001, 3.0, 1000.0] {
+                for rms in [1e-12, 1e-6, 0.001, 0.1, 1e3, 1e6] {
+                    for samples in [1, 64, 256] {
+                        let m = rough(n, family, rms, phase, samples);
+                        check(&m, &format!("{family} {phase} n {n} rms {rms} N {samples}"));
+                    }
+                }
+            }
+            for g in [-0.999999, 0.999999] {
+                let text = format!(
+                    "[[component]]\ntype = \"rough-subsurface\"\nn = 1.5\n\
+                     slopes = {{ distribution = \"{family}\", rms = 2.0 }}\ng = {g}\n\
+                     phase = \"{phase}\"\nreflectance = 0.99\nsamples = 256\n"
+                );
+                check(&model(&text), &format!("{family} {phase} g {g}"));
+            }
+        }
+    }
+}
