@@ -240,7 +240,7 @@ impl Facet {
     /// `J = R_s diag(r_s, r_p) R_i`, with `R_i`, `R_s` the rotations from the global s/p
     /// bases of the two rays to the local basis of the facet; so
     /// `M(J) = M(R_s) M(diag(r_s, r_p)) M(R_i)` is formed in closed form
-    /// ([`local_rotations`], [`rotated_diagonal`]), with no vectors, cross products or
+    /// (`local_rotations`, `rotated_diagonal`), with no vectors, cross products or
     /// square roots for the bases.
     #[inline]
     pub fn reflection(&self, g: &Geometry) -> Mueller {
