@@ -39,7 +39,6 @@
 use super::{SlopeDistribution, SlopeFamily, SQRT6};
 use crate::polar::fresnel::gauss_legendre;
 use crate::polar::Vec3;
-use rayon::prelude::*;
 use std::f64::consts::{FRAC_2_PI, PI, TAU};
 use std::sync::OnceLock;
 
@@ -354,8 +353,10 @@ impl AcrossTable {
         };
         let hx = extent / ACROSS_X_CELLS as f64;
         let hy = extent / ACROSS_FINE as f64;
+        // Serial on purpose: this runs inside `OnceLock::get_or_init`, often on a rayon
+        // worker; a parallel loop here could let that worker pick up another task that
+        // needs the same table while it waits, and initialize the cell re-entrantly.
         let columns: Vec<(f64, Vec<[f64; 4]>)> = (0..=ACROSS_X_CELLS)
-            .into_par_iter()
             .map(|k| {
                 let x2 = (k as f64 * hx).powi(2);
                 let q: Vec<f64> = (0..=ACROSS_FINE)
