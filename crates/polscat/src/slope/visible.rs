@@ -952,6 +952,26 @@ mod tests {
     }
 
     #[test]
+    fn universal_tables_hold_a_normalized_projected_density_and_a_monotone_map() {
+        for family in [SlopeFamily::Gaussian, SlopeFamily::Exponential] {
+            let t = AcrossTable::of(family);
+            // ∫ p₁ dx = 1 (trapezoid on the nodes, both halves).
+            let mass: f64 = t.p1.windows(2).map(|w| t.hx * (w[0] + w[1])).sum();
+            assert!((mass - 1.0).abs() < 2e-3, "{family}: {mass}");
+            // y(x, s) increasing in s with a positive derivative, everywhere in the table.
+            for i in 0..=400 {
+                let x = t.extent * i as f64 / 400.0;
+                let mut last = -1.0;
+                for j in 0..2000 {
+                    let (y, dy) = t.across(x, j as f64 / 2000.0);
+                    assert!(y > last && dy > 0.0, "{family} x {x} s {j}/2000: {y} {dy}");
+                    last = y;
+                }
+            }
+        }
+    }
+
+    #[test]
     fn sampled_facets_always_face_the_ray() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
         for rms in [0.1, 2.0, 5.0] {
