@@ -272,23 +272,23 @@ impl Table {
                 ))
             })?;
         }
-        let geometry = Geometry::from_degrees(v[0], v[1], v[2]).map_err(|e| {
+        GeometryRow::from_degrees(v[0], v[1], v[2]).map_err(|e| {
             let col = match e {
                 GeometryError::Incidence(_) => "theta_i",
                 _ => "theta_s",
             };
             self.err(format!("line {line}, column '{col}': {e}"))
-        })?;
-        Ok(GeometryRow {
-            theta_i: v[0],
-            theta_s: v[1],
-            phi_s: v[2],
-            geometry,
         })
     }
 }
 
 /// Reads the geometries of a CSV file whose header contains `theta_i,theta_s,phi_s`.
+///
+/// A large regular file (at least [`PARALLEL_MIN_BYTES`]) is read whole and its body parsed
+/// in line-aligned chunks on all threads; a small file, a pipe, a body with a quoted field
+/// or bytes that are not UTF-8, and any file with a bad row are read by one streaming
+/// reader, so the rows, and the error of the first bad row in file order, are the same
+/// either way.
 ///
 /// # Errors
 /// [`DataError`] for an unreadable file, missing columns, or a cell that is not a finite
@@ -299,9 +299,81 @@ pub fn read_geometries(path: &Path) -> Result<Vec<GeometryRow>, DataError> {
         origin: origin.clone(),
         message: format!("cannot read: {e}"),
     })?;
-    // Streamed, one reused record: a geometry file may have millions of rows.
-    let (table, mut rdr) = Table::open(file, origin)?;
+    match read_large_file(path, &file) {
+        Some(bytes) => geometries_from_bytes(&bytes, origin, CHUNK_BYTES),
+        // Streamed, one reused record: a geometry file may have millions of rows.
+        None => {
+            let (table, rdr) = Table::open(file, origin)?;
+            let cols = table.geometry_columns()?;
+            geometries_serial(&table, rdr, cols)
+        }
+    }
+}
+
+/// Geometry files of at least this many bytes (≈ 8000 rows) are read and parsed in
+/// parallel by [`read_geometries`]; smaller ones are streamed by one thread.
+pub const PARALLEL_MIN_BYTES: usize = 2 * CHUNK_BYTES;
+
+/// About how many bytes of a geometry file one parallel task parses.
+const CHUNK_BYTES: usize = 1 << 17;
+
+/// How many bytes of a large file one parallel task reads.
+const READ_PART: usize = 1 << 20;
+
+/// The whole of a regular file of at least [`PARALLEL_MIN_BYTES`], read in parts in
+/// parallel (so the pages of the buffer are touched on all threads); `None` for a smaller
+/// or special file, or if a read fails or the file grows meanwhile: the caller then
+/// streams it, which reports any failure as it always has.
+fn read_large_file(path: &Path, file: &std::fs::File) -> Option<Vec<u8>> {
+    use rayon::prelude::*;
+    use std::io::{Read, Seek};
+    let meta = file.metadata().ok()?;
+    if !meta.is_file() || meta.len() < PARALLEL_MIN_BYTES as u64 {
+        return None;
+    }
+    let len = usize::try_from(meta.len()).ok()?;
+    let parts = len.div_ceil(READ_PART);
+    let mut bytes = vec![0u8; len];
+    bytes
+        .par_chunks_mut(READ_PART)
+        .enumerate()
+        .try_for_each(|(k, part)| -> std::io::Result<()> {
+            let mut f = std::fs::File::open(path)?;
+            f.seek(std::io::SeekFrom::Start((k * READ_PART) as u64))?;
+            f.read_exact(part)?;
+            if k + 1 == parts && f.read(&mut [0u8])? != 0 {
+                return Err(std::io::ErrorKind::InvalidData.into());
+            }
+            Ok(())
+        })
+        .ok()?;
+    Some(bytes)
+}
+
+/// The geometries of a whole file in memory: the header by the CSV reader, the body in
+/// parallel chunks of about `chunk_bytes` when it is large and plain enough (see
+/// [`geometries_parallel`]), else — and whenever a chunk holds anything but good rows —
+/// by the same reader continuing after the header, which names the first bad row.
+fn geometries_from_bytes(
+    bytes: &[u8],
+    origin: String,
+    chunk_bytes: usize,
+) -> Result<Vec<GeometryRow>, DataError> {
+    let (table, rdr) = Table::open(bytes, origin)?;
     let cols = table.geometry_columns()?;
+    let start = usize::try_from(rdr.position().byte()).map_or(bytes.len(), |b| b.min(bytes.len()));
+    match geometries_parallel(&bytes[start..], table.headers.len(), cols, chunk_bytes) {
+        Some(rows) if !rows.is_empty() => Ok(rows),
+        _ => geometries_serial(&table, rdr, cols),
+    }
+}
+
+/// The rows after the header, read one record at a time from `rdr`.
+fn geometries_serial<R: std::io::Read>(
+    table: &Table,
+    mut rdr: csv::Reader<R>,
+    cols: [usize; 3],
+) -> Result<Vec<GeometryRow>, DataError> {
     let mut rows = Vec::new();
     let mut rec = csv::StringRecord::new();
     while table.next_record(&mut rdr, &mut rec)? {
@@ -312,6 +384,127 @@ pub fn read_geometries(path: &Path) -> Result<Vec<GeometryRow>, DataError> {
         return Err(table.err("no geometry rows".into()));
     }
     Ok(rows)
+}
+
+/// The rows of a CSV body (the bytes after the header of `width` columns) parsed in
+/// parallel chunks that begin after a `\n`, in file order; `None` when the body is
+/// smaller than two chunks, or when any chunk holds a quote, bytes that are not UTF-8, a
+/// record of another width, or a cell that is not a good angle.
+///
+/// Without quotes a `\n` always ends a record or a comment, so a CSV reader started
+/// after one (with the same comment, delimiter and terminator settings) splits the rest
+/// exactly as the reader of the whole file does; a cell is trimmed of white space and
+/// parsed as [`Table::geometry`] parses it, so the rows are the same bit for bit. Anything
+/// this path does not accept is left to the serial reader, which reports it.
+fn geometries_parallel(
+    body: &[u8],
+    width: usize,
+    cols: [usize; 3],
+    chunk_bytes: usize,
+) -> Option<Vec<GeometryRow>> {
+    use rayon::prelude::*;
+    use std::mem::MaybeUninit;
+    let chunk_bytes = chunk_bytes.max(1);
+    if body.len() < 2 * chunk_bytes {
+        return None;
+    }
+    let mut chunks: Vec<&[u8]> = Vec::with_capacity(body.len() / chunk_bytes + 1);
+    let mut rest = body;
+    while rest.len() > chunk_bytes {
+        match rest[chunk_bytes..].iter().position(|&b| b == b'\n') {
+            Some(i) => {
+                let (chunk, tail) = rest.split_at(chunk_bytes + i + 1);
+                chunks.push(chunk);
+                rest = tail;
+            }
+            None => break,
+        }
+    }
+    if !rest.is_empty() {
+        chunks.push(rest);
+    }
+    // Each chunk's rows go straight to their place in the result, a slot per possible
+    // record; the gaps comments and blank lines leave are closed afterwards.
+    let bounds: Vec<usize> = chunks.par_iter().map(|c| record_bound(c)).collect();
+    let capacity: usize = bounds.iter().sum();
+    let mut rows: Vec<GeometryRow> = Vec::with_capacity(capacity);
+    let mut slots: Vec<&mut [MaybeUninit<GeometryRow>]> = Vec::with_capacity(chunks.len());
+    let mut spare = &mut rows.spare_capacity_mut()[..capacity];
+    for &b in &bounds {
+        let (head, tail) = spare.split_at_mut(b);
+        slots.push(head);
+        spare = tail;
+    }
+    let counts: Vec<usize> = chunks
+        .par_iter()
+        .zip(slots)
+        .map(|(chunk, out)| parse_chunk(chunk, width, cols, out))
+        .collect::<Option<Vec<usize>>>()?;
+    let spare = rows.spare_capacity_mut();
+    let (mut len, mut offset) = (0, 0);
+    for (&bound, &count) in bounds.iter().zip(&counts) {
+        if offset != len {
+            spare.copy_within(offset..offset + count, len);
+        }
+        len += count;
+        offset += bound;
+    }
+    // SAFETY: chunk k wrote slots offset_k .. offset_k + counts[k] (offset_k the sum of
+    // the bounds before it; `parse_chunk` returns how many it wrote), and the loop above
+    // moved them, in order, to len_k .. len_k + counts[k] (len_k the sum of the counts
+    // before it, ≤ offset_k): so slots 0 .. len are all written, and len ≤ capacity.
+    unsafe { rows.set_len(len) };
+    Some(rows)
+}
+
+/// An upper bound of the records in a chunk: one per terminator (`\n`, or a `\r` not
+/// followed by `\n`; a record ends at its first), plus one for an unterminated last line.
+fn record_bound(chunk: &[u8]) -> usize {
+    let lf = chunk.iter().filter(|&&b| b == b'\n').count();
+    let cr = chunk.iter().filter(|&&b| b == b'\r').count();
+    let crlf = if cr == 0 {
+        0
+    } else {
+        chunk.windows(2).filter(|w| w == b"\r\n").count()
+    };
+    lf + cr - crlf + 1
+}
+
+/// Parses the records of one chunk into `out`, returning how many; `None` for anything
+/// but good rows of `width` cells (the serial reader then names the fault), or more rows
+/// than `out` holds.
+fn parse_chunk(
+    chunk: &[u8],
+    width: usize,
+    cols: [usize; 3],
+    out: &mut [std::mem::MaybeUninit<GeometryRow>],
+) -> Option<usize> {
+    if chunk.contains(&b'"') || std::str::from_utf8(chunk).is_err() {
+        return None;
+    }
+    // The settings of `Table::open` that split records: comment, delimiter, terminator.
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .from_reader(chunk);
+    let mut rec = csv::ByteRecord::new();
+    let mut n = 0;
+    while rdr.read_byte_record(&mut rec).ok()? {
+        if rec.len() != width {
+            return None;
+        }
+        let mut v = [0.0; 3];
+        for (slot, &c) in v.iter_mut().zip(&cols) {
+            // The serial reader trims ASCII then Unicode white space: `str::trim`.
+            let cell = std::str::from_utf8(&rec[c]).ok()?.trim();
+            *slot = cell.parse::<f64>().ok().filter(|x| x.is_finite())?;
+        }
+        out.get_mut(n)?
+            .write(GeometryRow::from_degrees(v[0], v[1], v[2]).ok()?);
+        n += 1;
+    }
+    Some(n)
 }
 
 /// A selection of the rows of a measured-data file by the value of one of its other
