@@ -759,6 +759,171 @@ fn measured_from_table(
 mod tests {
     use super::*;
 
+    /// The rows of `bytes` as the streaming reader alone gives them.
+    fn serial_reference(bytes: &[u8], origin: &str) -> Result<Vec<GeometryRow>, DataError> {
+        let (table, rdr) = Table::open(bytes, origin.to_string())?;
+        let cols = table.geometry_columns()?;
+        geometries_serial(&table, rdr, cols)
+    }
+
+    /// Every field of every row, as bits: "the same rows" means bit for bit.
+    fn bits(rows: &[GeometryRow]) -> Vec<[u64; 6]> {
+        rows.iter()
+            .map(|r| {
+                let g = r.geometry;
+                [r.theta_i, r.theta_s, r.phi_s, g.theta_i, g.theta_s, g.phi_s].map(f64::to_bits)
+            })
+            .collect()
+    }
+
+    /// A geometry file of `rows` rows in assorted but valid spellings: an extra column,
+    /// padded cells, CRLF and lone-CR line ends, comments, blank lines, negative θs.
+    fn large_geometry_text(rows: usize) -> String {
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut text = String::from("# a measurement plan\nid, theta_i ,theta_s,phi_s\n");
+        for k in 0..rows {
+            let r = next();
+            let (a, b, c) = (
+                (r % 89_000) as f64 / 1000.0,
+                ((r >> 20) % 180_000) as f64 / 1000.0 - 90.0,
+                ((r >> 40) % 3_600_000) as f64 / 10_000.0,
+            );
+            let end = ["\n", "\r\n", "\r"][(r >> 60) as usize % 3];
+            match (r >> 8) % 16 {
+                0 => text.push_str(&format!("{k}, {a} ,\t{b},{c:e}{end}")),
+                1 => text.push_str(&format!("# row {k}\n{k},{a},{b},{c}{end}")),
+                2 => text.push_str(&format!("\n{k},{a:.3},{b:.17},{c}\r\n\r\n")),
+                _ => text.push_str(&format!("{k},{a},{b},{c}{end}")),
+            }
+        }
+        text
+    }
+
+    fn temp_file(name: &str, bytes: &[u8]) -> std::path::PathBuf {
+        let path = std::env::temp_dir().join(format!("polscat-{}-{name}", std::process::id()));
+        std::fs::write(&path, bytes).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_large_geometry_file_read_in_parallel_gives_the_rows_of_the_serial_reader() {
+        let text = large_geometry_text(50_000);
+        assert!(text.len() >= 4 * PARALLEL_MIN_BYTES);
+        let path = temp_file("large-good.csv", text.as_bytes());
+        let read = read_geometries(&path);
+        std::fs::remove_file(&path).unwrap();
+        let serial = serial_reference(text.as_bytes(), &path.display().to_string()).unwrap();
+        assert_eq!(serial.len(), 50_000);
+        assert_eq!(bits(&read.unwrap()), bits(&serial));
+        // The rows really came from the parallel chunks, not from the fallback.
+        let (table, rdr) = Table::open(text.as_bytes(), String::new()).unwrap();
+        let start = rdr.position().byte() as usize;
+        let cols = table.geometry_columns().unwrap();
+        let parallel =
+            geometries_parallel(&text.as_bytes()[start..], 4, cols, CHUNK_BYTES).unwrap();
+        assert_eq!(bits(&parallel), bits(&serial));
+    }
+
+    #[test]
+    fn a_large_geometry_file_reports_its_first_bad_row_as_the_serial_reader_does() {
+        let good = large_geometry_text(50_000);
+        let lines: Vec<&str> = good.split_inclusive('\n').collect();
+        let n = lines.len();
+        let with = |edits: &[(usize, &str)]| -> Vec<u8> {
+            let mut out = String::new();
+            for (i, line) in lines.iter().enumerate() {
+                match edits.iter().find(|(at, _)| *at == i) {
+                    Some((_, bad)) => out.push_str(bad),
+                    None => out.push_str(line),
+                }
+            }
+            out.into_bytes()
+        };
+        let cases: [(Vec<u8>, &str); 6] = [
+            // A bad row near the start and one near the end: the first is reported.
+            (
+                with(&[(6, "7,60,abc,0\n"), (n - 3, "9,95,10,0\n")]),
+                "line 7, column 'theta_s': 'abc'",
+            ),
+            (
+                with(&[(n - 3, "9,95,10,0\n")]),
+                "column 'theta_i': incidence angle 95°",
+            ),
+            (with(&[(n - 40, "1,2,3\n")]), "found record with 3 fields"),
+            (
+                with(&[(n / 2, "1,20,,5\n")]),
+                "column 'theta_s': empty cell",
+            ),
+            (
+                with(&[(n / 3, "1,20,\"30\",5\n"), (n - 2, "1,inf,3,4\n")]),
+                "'inf' is not a finite number",
+            ),
+            (
+                {
+                    let mut b = with(&[]);
+                    let at = b.len() - 10;
+                    b.insert(at, 0xFF);
+                    b
+                },
+                "invalid utf-8",
+            ),
+        ];
+        for (k, (bytes, needle)) in cases.iter().enumerate() {
+            let path = temp_file(&format!("large-bad-{k}.csv"), bytes);
+            let origin = path.display().to_string();
+            let read = read_geometries(&path).unwrap_err();
+            std::fs::remove_file(&path).unwrap();
+            let serial = serial_reference(bytes, &origin).unwrap_err();
+            assert_eq!(read, serial, "case {k}");
+            assert!(
+                read.to_string().starts_with(&origin) && read.to_string().contains(needle),
+                "case {k}: {read}"
+            );
+        }
+    }
+
+    #[test]
+    fn chunked_parsing_agrees_with_the_serial_reader_on_awkward_bodies() {
+        let bodies = [
+            "theta_i,theta_s,phi_s\n1,2,3\n4,5,6\n7,8,9\n10,11,12\n",
+            "theta_i,theta_s,phi_s\r\n1,2,3\r\n\r\n4,5,6\r\n#c\r\n7,8,9\r\n10,11,12",
+            "theta_i,theta_s,phi_s\r1,2,3\r4,5,6\r#comment to the next LF\r7,8,9\n10,11,12\r",
+            "theta_i,theta_s,phi_s\n\n\n# x\n 1 ,\t2\t,3\u{a0}\n4,5,6\n\n#7,8,9\n10,11,12\n",
+            "theta_i,theta_s,phi_s,x\n1,2,3,é\n4,5,6,\n7,8,9,#\n10,11,12,z\n",
+            "theta_i,theta_s,phi_s\n1,2,3\n4,5,#6\n7,8,9\n",
+            "theta_i,theta_s,phi_s\n1,2,3\n4,5,6\n \n7,8,9\n",
+            "theta_i,theta_s,phi_s\n1,2,3\n4,5,6,7\n7,8,9\n",
+            "theta_i,theta_s,phi_s\n1,2,3\n\"4\",5,6\n7,8,9\n10,11,12\n",
+            "theta_i,theta_s,phi_s\n1,2,3\n4,-95,6\n7,8,9\n10,11,12\n",
+            "theta_i,theta_s,phi_s\n1,2,3\n4,5,6\n7,8,1e400\n10,11,12\n",
+            "theta_i,theta_s,phi_s\n1,2,3\n4,5,6\n7,8,9\n10,11,\n",
+            "theta_i,theta_s,phi_s\n# only comments\n\n#\n\n# and blank lines\n\n",
+        ];
+        for body in bodies {
+            let serial = serial_reference(body.as_bytes(), "b.csv");
+            for chunk in [1, 2, 3, 5, 8, 13, 21, 64] {
+                let chunked = geometries_from_bytes(body.as_bytes(), "b.csv".into(), chunk);
+                match (&chunked, &serial) {
+                    (Ok(a), Ok(b)) => assert_eq!(bits(a), bits(b), "{body:?} in chunks of {chunk}"),
+                    _ => assert_eq!(chunked, serial, "{body:?} in chunks of {chunk}"),
+                }
+            }
+        }
+        // The plain bodies are taken by the parallel path itself.
+        let plain = bodies[2].as_bytes();
+        let (table, rdr) = Table::open(plain, String::new()).unwrap();
+        let start = rdr.position().byte() as usize;
+        let cols = table.geometry_columns().unwrap();
+        let rows = geometries_parallel(&plain[start..], 3, cols, 4).unwrap();
+        assert_eq!(bits(&rows), bits(&serial_reference(plain, "").unwrap()));
+    }
+
     #[test]
     fn measured_file_with_errors_and_gaps_is_read() {
         let text = "theta_i,theta_s,phi_s,brdf,brdf_err,eta,wavelength\n60,-30,0,0.1,0.01,,633\n60,30,0,0.2,0.02,85,633\n";
