@@ -52,9 +52,10 @@ where
         Format::Json => write!(w, "[")?,
     }
     let chunks = rows.div_ceil(CHUNK);
-    // Chunk `c` formatted as text (rows c·CHUNK …).
-    let format_chunk = |c: usize| -> String {
-        let mut s = String::with_capacity(CHUNK * columns.len() * 24);
+    // Chunk `c` formatted as text (rows c·CHUNK …) into `s`, a buffer written out before.
+    let format_chunk = |c: usize, mut s: String| -> String {
+        s.clear();
+        s.reserve(CHUNK * columns.len() * 24);
         let mut buf = zmij::Buffer::new();
         let mut values = Vec::with_capacity(columns.len());
         for i in c * CHUNK..((c + 1) * CHUNK).min(rows) {
@@ -95,18 +96,25 @@ where
         s
     };
     // Batches of a few chunks are formatted in parallel while the previous batch is
-    // written, in order, by this thread.
+    // written, in order, by this thread. The buffers of a written batch are reused for
+    // the next but one, so the output touches fresh memory only for the first two (a
+    // page fault costs as much as formatting a few hundred numbers).
     let batch = 4 * rayon::current_num_threads().max(1);
     let mut pending: Vec<String> = Vec::new();
+    let mut free: Vec<String> = Vec::new();
     let mut start_chunk = 0;
     while start_chunk < chunks || !pending.is_empty() {
         let end_chunk = (start_chunk + batch).min(chunks);
+        let buffers: Vec<String> = (start_chunk..end_chunk)
+            .map(|_| free.pop().unwrap_or_default())
+            .collect();
         let (next, written) = std::thread::scope(|scope| {
             let formatting = (start_chunk < end_chunk).then(|| {
                 scope.spawn(|| {
                     (start_chunk..end_chunk)
                         .into_par_iter()
-                        .map(format_chunk)
+                        .zip(buffers)
+                        .map(|(c, s)| format_chunk(c, s))
                         .collect::<Vec<String>>()
                 })
             });
@@ -117,7 +125,7 @@ where
             (next, written)
         });
         written?;
-        pending = next;
+        free = std::mem::replace(&mut pending, next);
         start_chunk = end_chunk;
     }
     if format == Format::Json {
