@@ -288,7 +288,8 @@ impl Table {
 /// in line-aligned chunks on all threads; a small file, a pipe, a body with a quoted field
 /// or bytes that are not UTF-8, and any file with a bad row are read by one streaming
 /// reader, so the rows, and the error of the first bad row in file order, are the same
-/// either way.
+/// either way. A large file is held in memory while it is parsed (its rows take about
+/// 1.6 times as much).
 ///
 /// # Errors
 /// [`DataError`] for an unreadable file, missing columns, or a cell that is not a finite
