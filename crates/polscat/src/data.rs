@@ -155,11 +155,11 @@ struct Table {
 impl Table {
     fn read(path: &Path) -> Result<Table, DataError> {
         let origin = path.display().to_string();
-        let file = std::fs::File::open(path).map_err(|e| DataError {
+        let bytes = std::fs::read(path).map_err(|e| DataError {
             origin: origin.clone(),
             message: format!("cannot read: {e}"),
         })?;
-        Self::from_reader(file, origin)
+        Self::from_bytes(&bytes, origin)
     }
 
     /// The header of a CSV stream, and the reader positioned at its first record.
@@ -199,12 +199,11 @@ impl Table {
         rdr.read_record(rec).map_err(|e| self.err(format!("{e}")))
     }
 
-    fn from_reader(reader: impl std::io::Read, origin: String) -> Result<Table, DataError> {
-        let (mut table, mut rdr) = Self::open(reader, origin)?;
+    fn from_bytes(bytes: &[u8], origin: String) -> Result<Table, DataError> {
+        let (mut table, mut rdr) = Self::open(bytes, origin)?;
         let mut rec = csv::StringRecord::new();
         while table.next_record(&mut rdr, &mut rec)? {
-            let line = rec.position().map_or(0, |p| p.line());
-            table.rows.push((line, rec.clone()));
+            table.rows.push((record_line(&rdr, bytes), rec.clone()));
         }
         Ok(table)
     }
@@ -300,15 +299,18 @@ pub fn read_geometries(path: &Path) -> Result<Vec<GeometryRow>, DataError> {
         origin: origin.clone(),
         message: format!("cannot read: {e}"),
     })?;
-    match read_large_file(path, &file) {
-        Some(bytes) => geometries_from_bytes(&bytes, origin, CHUNK_BYTES),
-        // Streamed, one reused record: a geometry file may have millions of rows.
+    let bytes = match read_large_file(path, &file) {
+        Some(bytes) => bytes,
         None => {
-            let (table, rdr) = Table::open(file, origin)?;
-            let cols = table.geometry_columns()?;
-            geometries_serial(&table, rdr, cols)
+            let mut bytes = Vec::new();
+            std::io::Read::read_to_end(&mut &file, &mut bytes).map_err(|e| DataError {
+                origin: origin.clone(),
+                message: format!("cannot read: {e}"),
+            })?;
+            bytes
         }
-    }
+    };
+    geometries_from_bytes(&bytes, origin, CHUNK_BYTES)
 }
 
 /// Geometry files of at least this many bytes (≈ 17 000 rows) are read and parsed in
@@ -365,21 +367,37 @@ fn geometries_from_bytes(
     let start = usize::try_from(rdr.position().byte()).map_or(bytes.len(), |b| b.min(bytes.len()));
     match geometries_parallel(&bytes[start..], table.headers.len(), cols, chunk_bytes) {
         Some(rows) if !rows.is_empty() => Ok(rows),
-        _ => geometries_serial(&table, rdr, cols),
+        _ => geometries_serial(&table, rdr, cols, bytes),
     }
 }
 
-/// The rows after the header, read one record at a time from `rdr`.
-fn geometries_serial<R: std::io::Read>(
+/// The line (from 1) of the record `rdr` has just read from `bytes`, the whole input.
+/// The reader's own record position is where it began reading, before any comment or
+/// blank lines it skipped; its position after the record is past the record's `\n` (and
+/// its line count past that line) when the record ends in one, and otherwise — a `\r`,
+/// whose `\n` it takes with the next read, or the end of the input — still on the
+/// record's line.
+fn record_line(rdr: &csv::Reader<&[u8]>, bytes: &[u8]) -> u64 {
+    let end = rdr.position();
+    let byte = usize::try_from(end.byte()).map_or(bytes.len(), |b| b.min(bytes.len()));
+    match byte.checked_sub(1).map(|i| bytes[i]) {
+        Some(b'\n') => end.line().saturating_sub(1).max(1),
+        _ => end.line(),
+    }
+}
+
+/// The rows after the header, read one record at a time from `rdr`, a reader of `bytes`
+/// (the whole input, for the line numbers of errors).
+fn geometries_serial(
     table: &Table,
-    mut rdr: csv::Reader<R>,
+    mut rdr: csv::Reader<&[u8]>,
     cols: [usize; 3],
+    bytes: &[u8],
 ) -> Result<Vec<GeometryRow>, DataError> {
     let mut rows = Vec::new();
     let mut rec = csv::StringRecord::new();
     while table.next_record(&mut rdr, &mut rec)? {
-        let line = rec.position().map_or(0, |p| p.line());
-        rows.push(table.geometry(line, &rec, cols)?);
+        rows.push(table.geometry(record_line(&rdr, bytes), &rec, cols)?);
     }
     if rows.is_empty() {
         return Err(table.err("no geometry rows".into()));
@@ -597,7 +615,7 @@ pub fn parse_measured(
     origin: &str,
     default_polarization: Polarization,
 ) -> Result<MeasuredData, DataError> {
-    let table = Table::from_reader(text.as_bytes(), origin.to_string())?;
+    let table = Table::from_bytes(text.as_bytes(), origin.to_string())?;
     measured_from_table(table, default_polarization, &[])
 }
 
@@ -611,7 +629,7 @@ pub fn parse_measured_where(
     default_polarization: Polarization,
     filters: &[RowFilter],
 ) -> Result<MeasuredData, DataError> {
-    let table = Table::from_reader(text.as_bytes(), origin.to_string())?;
+    let table = Table::from_bytes(text.as_bytes(), origin.to_string())?;
     measured_from_table(table, default_polarization, filters)
 }
 
@@ -764,7 +782,7 @@ mod tests {
     fn serial_reference(bytes: &[u8], origin: &str) -> Result<Vec<GeometryRow>, DataError> {
         let (table, rdr) = Table::open(bytes, origin.to_string())?;
         let cols = table.geometry_columns()?;
-        geometries_serial(&table, rdr, cols)
+        geometries_serial(&table, rdr, cols, bytes)
     }
 
     /// Every field of every row, as bits: "the same rows" means bit for bit.
@@ -923,6 +941,39 @@ mod tests {
         let cols = table.geometry_columns().unwrap();
         let rows = geometries_parallel(&plain[start..], 3, cols, 4).unwrap();
         assert_eq!(bits(&rows), bits(&serial_reference(plain, "").unwrap()));
+    }
+
+    #[test]
+    fn errors_name_the_line_of_the_bad_row_after_comments_and_blank_lines() {
+        let head = "theta_i,theta_s,phi_s";
+        for (body, line) in [
+            ("60,10,0\n60,abc,0\n", 3),
+            ("60,10,0\n\n# c\n\n60,abc,0\n", 6),
+            ("60,10,0\n# c\n60,abc,0", 4),
+            ("60,10,0\r\n\r\n# c\r\n60,abc,0\r\n\r\n", 5),
+            ("60,10,0\r\n60,abc,0", 3),
+            ("# a\n# b\n60,abc,0\n60,10,0\n", 4),
+        ] {
+            let sep = if body.contains('\r') { "\r\n" } else { "\n" };
+            let text = format!("{head}{sep}{body}");
+            let e = serial_reference(text.as_bytes(), "g.csv").unwrap_err();
+            assert!(
+                e.to_string()
+                    .contains(&format!("line {line}, column 'theta_s'")),
+                "{body:?}: {e}"
+            );
+            let path = temp_file("lines.csv", text.as_bytes());
+            let e = read_geometries(&path).unwrap_err();
+            std::fs::remove_file(&path).unwrap();
+            assert!(
+                e.to_string().contains(&format!("line {line},")),
+                "{body:?}: {e}"
+            );
+        }
+        // Measured data the same way.
+        let text = "theta_i,theta_s,phi_s,brdf\n60,10,0,0.1\n# x\n\n60,20,0,zz\n";
+        let e = parse_measured(text, "m.csv", Polarization::Unpolarized).unwrap_err();
+        assert!(e.to_string().contains("line 5"), "{e}");
     }
 
     #[test]
