@@ -283,12 +283,12 @@ impl Table {
 
 /// Reads the geometries of a CSV file whose header contains `theta_i,theta_s,phi_s`.
 ///
-/// A large regular file (at least [`PARALLEL_MIN_BYTES`]) is read whole and its body parsed
-/// in line-aligned chunks on all threads; a small file, a pipe, a body with a quoted field
-/// or bytes that are not UTF-8, and any file with a bad row are read by one streaming
-/// reader, so the rows, and the error of the first bad row in file order, are the same
-/// either way. A large file is held in memory while it is parsed (its rows take about
-/// 1.6 times as much).
+/// The file is read whole (a large regular file, at least [`PARALLEL_MIN_BYTES`], in
+/// parallel parts). A large body is parsed in line-aligned chunks on all threads; a small
+/// one, a body with a quoted field or bytes that are not UTF-8, and any file with a bad row
+/// are parsed by one CSV reader, so the rows, and the error of the first bad row in file
+/// order, are the same either way. The file is held in memory while it is parsed (its
+/// rows take about 1.6 times as much).
 ///
 /// # Errors
 /// [`DataError`] for an unreadable file, missing columns, or a cell that is not a finite
@@ -314,7 +314,7 @@ pub fn read_geometries(path: &Path) -> Result<Vec<GeometryRow>, DataError> {
 }
 
 /// Geometry files of at least this many bytes (≈ 17 000 rows) are read and parsed in
-/// parallel by [`read_geometries`]; smaller ones are streamed by one thread.
+/// parallel by [`read_geometries`]; smaller ones are parsed by one thread.
 pub const PARALLEL_MIN_BYTES: usize = 2 * CHUNK_BYTES;
 
 /// About how many bytes of a geometry file one parallel task parses.
