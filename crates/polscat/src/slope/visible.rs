@@ -362,14 +362,8 @@ impl AcrossTable {
                 let q: Vec<f64> = (0..=ACROSS_FINE)
                     .map(|i| unit.density_of_tan2(x2 + (i as f64 * hy).powi(2)))
                     .collect();
-                let mut cdf = Vec::with_capacity(ACROSS_FINE + 1);
-                let mut acc = 0.0;
-                cdf.push(0.0);
-                for i in 0..ACROSS_FINE {
-                    acc += 0.5 * hy * (q[i] + q[i + 1]);
-                    cdf.push(acc);
-                }
-                let half = acc;
+                let cdf = cumulative_trapezoid(&q, hy);
+                let half = cdf[ACROSS_FINE];
                 let mut nodes = Vec::with_capacity(ACROSS_S_CELLS + 1);
                 let mut i = 0;
                 for j in 0..=ACROSS_S_CELLS {
@@ -464,6 +458,19 @@ impl AcrossTable {
     }
 }
 
+/// `∫ f̃` from the first node to each node, for the piecewise-linear `f̃` through the
+/// values `f` on nodes `h` apart (the trapezoid rule, cell by cell).
+fn cumulative_trapezoid(f: &[f64], h: f64) -> Vec<f64> {
+    let mut cdf = Vec::with_capacity(f.len());
+    let mut acc = 0.0;
+    cdf.push(0.0);
+    for w in f.windows(2) {
+        acc += 0.5 * h * (w[0] + w[1]);
+        cdf.push(acc);
+    }
+    cdf
+}
+
 /// The root `x ∈ [0, h]` of `f₀x + (f₁ − f₀)x²/(2h) = r`, the distribution function of a
 /// cell of a piecewise-linear density, in its stable form.
 #[inline]
@@ -533,14 +540,8 @@ impl SmoothVisibleSlopes {
                 across.projected(x) * (visible.mu + c * x).max(0.0)
             })
             .collect();
-        let mut cdf = Vec::with_capacity(ALONG_CELLS + 1);
-        let mut acc = 0.0;
-        cdf.push(0.0);
-        for j in 0..ALONG_CELLS {
-            acc += 0.5 * h * (f[j] + f[j + 1]);
-            cdf.push(acc);
-        }
-        let total = acc;
+        let mut cdf = cumulative_trapezoid(&f, h);
+        let total = cdf[ALONG_CELLS];
         for x in &mut cdf {
             *x /= total;
         }
