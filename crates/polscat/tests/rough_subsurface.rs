@@ -195,6 +195,24 @@ fn standard_error_falls_as_one_over_root_n() {
     }
 }
 
+/// Finite values and errors, `m00 ≥ 0`, and `|m0k| ≤ m00` (the first row of the Mueller
+/// matrix of a physical sum).
+fn assert_finite_and_physical(e: &Estimate, what: &str) {
+    assert!(
+        e.value.iter().chain(e.stderr.iter()).all(|x| x.is_finite()),
+        "{what}: {}",
+        e.value
+    );
+    assert!(e.value[(0, 0)] >= 0.0, "{what}: {}", e.value);
+    for k in 1..4 {
+        assert!(
+            e.value[(0, k)].abs() <= e.value[(0, 0)] * (1.0 + 1e-12) + 1e-300,
+            "{what}: {}",
+            e.value
+        );
+    }
+}
+
 #[test]
 fn grazing_directions_and_very_rough_surfaces_give_finite_values() {
     for family in ["gaussian", "exponential"] {
@@ -209,17 +227,10 @@ fn grazing_directions_and_very_rough_surfaces_give_finite_values() {
                 (60.0, 90.0, 180.0),
             ] {
                 let g = Geometry::from_degrees(ti, ts, ps).unwrap();
-                let e = m.estimate(&g);
-                assert!(
-                    e.value.iter().chain(e.stderr.iter()).all(|x| x.is_finite()),
-                    "{family} {rms} {ti} {ts} {ps}: {}",
-                    e.value
+                assert_finite_and_physical(
+                    &m.estimate(&g),
+                    &format!("{family} {rms} {ti} {ts} {ps}"),
                 );
-                assert!(e.value[(0, 0)] >= 0.0);
-                // A Mueller matrix of a physical sum: |m_ij| ≤ m00 for the first row/column.
-                for k in 1..4 {
-                    assert!(e.value[(0, k)].abs() <= e.value[(0, 0)] * (1.0 + 1e-12));
-                }
             }
         }
     }
@@ -568,20 +579,7 @@ fn extreme_parameters_give_finite_estimates() {
     let check = |m: &Model, what: &str| {
         for &(ti, ts, ps) in &edges {
             let g = Geometry::from_degrees(ti, ts, ps).unwrap();
-            let e = m.estimate(&g);
-            assert!(
-                e.value.iter().chain(e.stderr.iter()).all(|x| x.is_finite()),
-                "{what} at {ti} {ts} {ps}: {}",
-                e.value
-            );
-            assert!(e.value[(0, 0)] >= 0.0, "{what}");
-            for k in 1..4 {
-                assert!(
-                    e.value[(0, k)].abs() <= e.value[(0, 0)] * (1.0 + 1e-12) + 1e-300,
-                    "{what}: {}",
-                    e.value
-                );
-            }
+            assert_finite_and_physical(&m.estimate(&g), &format!("{what} at {ti} {ts} {ps}"));
         }
     };
     for family in ["gaussian", "exponential"] {
