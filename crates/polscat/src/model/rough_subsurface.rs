@@ -715,29 +715,22 @@ impl RoughSubsurface {
             return Drawer::Independent;
         }
         let mut words = key.to_vec();
-        match self.sampling {
-            Sampling::Independent => Drawer::Independent,
-            Sampling::Sobol => {
-                words.push(0x50b0_1000 + side as u64);
-                let mut rng = stream(&words);
-                let dim0 = 2 * side;
-                Drawer::Sobol {
-                    smooth: Box::new(SmoothVisibleSlopes::new(*visible)),
-                    seeds: (0..REPLICATES).map(|_| [rng.gen(), rng.gen()]).collect(),
-                    points: (0..self.samples.div_ceil(REPLICATES).div_ceil(if side == 1 {
-                        self.fanout()
-                    } else {
-                        1
-                    }) as u32)
-                        .map(|q| {
-                            [
-                                sobol_bits(q, dim0).reverse_bits(),
-                                sobol_bits(q, dim0 + 1).reverse_bits(),
-                            ]
-                        })
-                        .collect(),
-                }
-            }
+        words.push(0x50b0_1000 + side as u64);
+        let mut rng = stream(&words);
+        let dim0 = 2 * side;
+        // The exit side advances through its points `fanout` times slower.
+        let fanout = if side == 1 { self.fanout() } else { 1 };
+        Drawer::Sobol {
+            smooth: Box::new(SmoothVisibleSlopes::new(*visible)),
+            seeds: (0..REPLICATES).map(|_| [rng.gen(), rng.gen()]).collect(),
+            points: (0..self.samples.div_ceil(REPLICATES).div_ceil(fanout) as u32)
+                .map(|q| {
+                    [
+                        sobol_bits(q, dim0).reverse_bits(),
+                        sobol_bits(q, dim0 + 1).reverse_bits(),
+                    ]
+                })
+                .collect(),
         }
     }
 
