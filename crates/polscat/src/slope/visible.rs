@@ -830,6 +830,16 @@ mod tests {
         k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
     }
 
+    /// The facets seen by a ray along `k`, incident (`true`) or exiting.
+    fn seen_by(family: SlopeFamily, rms: f64, k: &Vec3, incident: bool) -> VisibleSlopes {
+        let d = dist(family, rms);
+        if incident {
+            VisibleSlopes::incident(d, k)
+        } else {
+            VisibleSlopes::exiting(d, k)
+        }
+    }
+
     #[test]
     fn visible_normals_follow_the_projected_area_density() {
         let cases = [
@@ -849,12 +859,7 @@ mod tests {
             ),
         ];
         for (idx, (family, rms, k, inc)) in cases.into_iter().enumerate() {
-            let d = dist(family, rms);
-            let v = if inc {
-                VisibleSlopes::incident(d, &k)
-            } else {
-                VisibleSlopes::exiting(d, &k)
-            };
+            let v = seen_by(family, rms, &k, inc);
             let (chi2, dof) = chi_square(&v, 1_000_000, 11 + idx as u64);
             assert!(
                 chi2 < chi2_critical(dof),
@@ -887,12 +892,7 @@ mod tests {
             ),
         ];
         for (idx, (family, rms, k, inc)) in cases.into_iter().enumerate() {
-            let d = dist(family, rms);
-            let v = if inc {
-                VisibleSlopes::incident(d, &k)
-            } else {
-                VisibleSlopes::exiting(d, &k)
-            };
+            let v = seen_by(family, rms, &k, inc);
             let smooth = SmoothVisibleSlopes::new(v);
             let mut rng = rand_pcg::Pcg64::seed_from_u64(31 + idx as u64);
             let (mut lo, mut hi, mut dev2) = (f64::INFINITY, 0.0_f64, 0.0);
