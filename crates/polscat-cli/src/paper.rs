@@ -149,8 +149,29 @@ fn write_csv(
     write_atomically(path, s.as_bytes())
 }
 
-fn label_rms(rms: f64) -> String {
-    format!("rms slope {rms}")
+/// Table rows `x, y₁(x), y₂(x), …` of curves sampled at `xs`.
+fn table_rows(xs: &[f64], curves: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    xs.iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            std::iter::once(x)
+                .chain(curves.iter().map(|c| c[i]))
+                .collect()
+        })
+        .collect()
+}
+
+/// One solid line per rms slope of Fig. 1, the curves sampled at `xs`.
+fn rms_series(xs: &[f64], curves: &[Vec<f64>]) -> Vec<Series> {
+    FIG1_RMS
+        .iter()
+        .zip(curves)
+        .map(|(&s, c)| Series {
+            label: format!("rms slope {s}"),
+            points: xs.iter().cloned().zip(c.iter().cloned()).collect(),
+            dash: Dash::Solid,
+        })
+        .collect()
 }
 
 fn fig1(out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf>> {
@@ -170,15 +191,7 @@ fn fig1(out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf>> {
         .collect();
     let mut columns = vec!["theta_t".to_string()];
     columns.extend(FIG1_RMS.iter().map(|s| format!("btdf_norm_rms_{s}")));
-    let rows: Vec<Vec<f64>> = angles
-        .iter()
-        .enumerate()
-        .map(|(i, &t)| {
-            std::iter::once(t)
-                .chain(curves.iter().map(|c| c[i]))
-                .collect()
-        })
-        .collect();
+    let rows = table_rows(&angles, &curves);
     let peak_text: Vec<String> = FIG1_RMS
         .iter()
         .zip(&peaks)
@@ -212,15 +225,7 @@ fn fig1(out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf>> {
         y_label: "BTDF / peak".into(),
         x_axis: (0.0, 90.0, vec![0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0]),
         y_axis: (0.0, 1.05, vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0]),
-        series: FIG1_RMS
-            .iter()
-            .zip(&curves)
-            .map(|(&s, c)| Series {
-                label: label_rms(s),
-                points: angles.iter().cloned().zip(c.iter().cloned()).collect(),
-                dash: Dash::Solid,
-            })
-            .collect(),
+        series: rms_series(&angles, &curves),
     };
     written.extend(draw_both(&chart, &out.join("fig1-left"), png)?);
 
@@ -252,15 +257,8 @@ fn fig1(out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf>> {
         .collect();
     let mut columns = vec!["sin_theta_i".to_string()];
     columns.extend(FIG1_RMS.iter().map(|s| format!("sin_mean_theta_t_rms_{s}")));
-    let rows: Vec<Vec<f64>> = incidences
-        .iter()
-        .enumerate()
-        .map(|(i, &t)| {
-            std::iter::once(t.to_radians().sin())
-                .chain(means.iter().map(|m| m[i]))
-                .collect()
-        })
-        .collect();
+    let xs: Vec<f64> = incidences.iter().map(|t| t.to_radians().sin()).collect();
+    let rows = table_rows(&xs, &means);
     let app_text: Vec<String> = FIG1_RMS
         .iter()
         .zip(&apparent)
@@ -273,16 +271,7 @@ fn fig1(out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf>> {
     let path = out.join("fig1-right.csv");
     write_csv(&path, &comment, &columns, &rows)?;
     written.push(path);
-    let xs: Vec<f64> = incidences.iter().map(|t| t.to_radians().sin()).collect();
-    let mut series: Vec<Series> = FIG1_RMS
-        .iter()
-        .zip(&means)
-        .map(|(&s, m)| Series {
-            label: label_rms(s),
-            points: xs.iter().cloned().zip(m.iter().cloned()).collect(),
-            dash: Dash::Solid,
-        })
-        .collect();
+    let mut series = rms_series(&xs, &means);
     series.push(Series {
         label: "Snell's law, n = 1.5".into(),
         points: vec![(0.0, 0.0), (1.0, 1.0 / 1.5)],
@@ -447,11 +436,7 @@ fn scan_figure(
         }
         tables.push(scan(model, &coarse));
         // Closed-form curves are drawn from a finer scan; Monte Carlo ones from the table.
-        let closed_form = model.estimate_many(&[Geometry::from_degrees(60.0, 10.0, 0.0)?])[0]
-            .stderr
-            .iter()
-            .all(|x| *x == 0.0);
-        let mut points = if closed_form {
+        let mut points = if !model.is_monte_carlo() {
             scan(model, &fine)
         } else {
             tables.last().cloned().unwrap_or_default()
