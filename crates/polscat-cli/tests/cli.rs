@@ -5,14 +5,10 @@
 use polscat::config::{COMPONENTS, SLOPE_PARAMS};
 use polscat::{load_model, Geometry, Polarization};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn polscat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_polscat"))
-        .args(args)
-        .output()
-        .expect("the polscat binary runs")
-}
+mod common;
+use common::polscat;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -1,14 +1,11 @@
 //! Runs the built `polscat` binary: `plot`, `integrate`, `paper` and `synth` on the
 //! example files, checking the images it writes and the errors it gives.
 
+mod common;
+
+use common::{examples, polscat as run};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_polscat");
-
-fn examples() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
+use std::process::Output;
 
 fn example(name: &str) -> String {
     examples().join(name).display().to_string()
@@ -16,17 +13,7 @@ fn example(name: &str) -> String {
 
 /// A fresh, empty scratch directory for one test.
 fn scratch(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("polscat-figures-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    common::scratch("figures", test)
 }
 
 fn ok(args: &[&str]) -> Output {

@@ -1,24 +1,12 @@
 //! `polscat fit` run as a program, on the synthetic demo scan in `examples/`.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn examples() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
+use common::{examples, polscat};
+use std::path::PathBuf;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("polscat-fit-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn polscat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_polscat"))
-        .args(args)
-        .output()
-        .unwrap()
+    common::scratch("fit-cli", name)
 }
 
 const FREE: [&str; 8] = [

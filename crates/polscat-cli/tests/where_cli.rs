@@ -1,25 +1,14 @@
 //! `--where COLUMN=VALUE` of `polscat fit` and `polscat plot`: one measurement out of a
 //! file that holds several (the PTFE file of NIST has four wavelengths).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn examples() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
+use common::{examples, polscat};
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("polscat-where-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn polscat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_polscat"))
-        .args(args)
-        .output()
-        .unwrap()
+    common::scratch("where", name)
 }
 
 /// The PTFE subset at 0.633 µm followed by the same rows relabelled 0.532 µm with every
