@@ -319,21 +319,13 @@ struct ScanModel {
     near_peak: Option<f64>,
 }
 
-const WHITE_DIFFUSE: &str = r#"
-[[component]]
-type = "diffuse"
-n = 1.5
-reflectance = 0.93
-"#;
+// The paper's three samples (THEORY.md Sec. 11) are the example model files.
+const WHITE_PAINT: &str = include_str!("../../../examples/white-paint.toml");
+const RED_PAINT: &str = include_str!("../../../examples/red-paint.toml");
+const CARC: &str = include_str!("../../../examples/carc.toml");
 
-const WHITE_FACET: &str = r#"
-[[component]]
-type = "facet"
-n = 1.5
-slopes = { distribution = "gaussian", rms = 0.05 }
-"#;
-
-const RED_FACET: &str = r#"
+/// The surface reflection of both glossy paints.
+const GLOSSY_FACET: &str = r#"
 [[component]]
 type = "facet"
 n = 1.5
@@ -347,42 +339,6 @@ n = 1.5
 g = 0.5
 phase = "rayleigh-hg"
 weight = 0.2
-"#;
-
-const RED_COMBINATION: &str = r#"
-[[component]]
-type = "facet"
-n = 1.5
-slopes = { distribution = "gaussian", rms = 0.05 }
-
-[[component]]
-type = "single-scatter"
-n = 1.5
-g = 0.5
-phase = "rayleigh-hg"
-weight = 0.2
-
-[[component]]
-type = "diffuse"
-n = 1.5
-reflectance = 0.05
-"#;
-
-const CARC_MONTE_CARLO: &str = r#"
-[[component]]
-type = "rough-subsurface"
-n = 1.5
-slopes = { distribution = "exponential", rms = 2.0 }
-g = 0.3
-albedo = 1.0
-reflectance = 0.05
-samples = 5000
-seed = 1
-
-[[component]]
-type = "facet"
-n = 1.5
-slopes = { distribution = "exponential", rms = 2.0 }
 "#;
 
 const CARC_FACET_15: &str = r#"
@@ -497,14 +453,14 @@ pub fn make(figure: Figure, out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf
                 ScanModel {
                     label: "diffuse subsurface, n = 1.5, ρ = 0.93",
                     column: "diffuse",
-                    toml: WHITE_DIFFUSE,
+                    toml: WHITE_PAINT,
                     dash: Dash::Solid,
                     near_peak: None,
                 },
                 ScanModel {
                     label: "facet, n = 1.5, rms 0.05",
                     column: "facet",
-                    toml: WHITE_FACET,
+                    toml: GLOSSY_FACET,
                     dash: Dash::Dashed,
                     near_peak: Some(1e-3),
                 },
@@ -520,14 +476,14 @@ pub fn make(figure: Figure, out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf
                 ScanModel {
                     label: "combination",
                     column: "combination",
-                    toml: RED_COMBINATION,
+                    toml: RED_PAINT,
                     dash: Dash::Solid,
                     near_peak: None,
                 },
                 ScanModel {
                     label: "facet, n = 1.5, rms 0.05",
                     column: "facet",
-                    toml: RED_FACET,
+                    toml: GLOSSY_FACET,
                     dash: Dash::Dotted,
                     near_peak: Some(1e-3),
                 },
@@ -550,7 +506,7 @@ pub fn make(figure: Figure, out: &Path, png: bool) -> anyhow::Result<Vec<PathBuf
                 ScanModel {
                     label: "Monte Carlo, n = 1.5",
                     column: "monte_carlo",
-                    toml: CARC_MONTE_CARLO,
+                    toml: CARC,
                     dash: Dash::Solid,
                     near_peak: None,
                 },
