@@ -1,0 +1,453 @@
+//! Polarized multiple scattering beneath the interface: the radiative transfer of the
+//! Stokes vector, by Monte Carlo (THEORY.md Sec. 13).
+//!
+//! Light enters the binder through a facet (or the flat surface), then flies, scatters from
+//! pigment with the full phase matrix, reflects internally at the binder surface (complex
+//! binder → air amplitudes: retardance beyond the critical angle) or from a Lambertian
+//! substrate beneath a finite layer, until it is absorbed. Every vertex sends light to each
+//! requested exit direction (a next-event estimate), through an exit facet drawn from the
+//! projected area the exit direction sees, as in Sec. 9. The path matrix `W` (4×4, in the
+//! s/p basis of the ray) carries every Mueller element, so the estimate has all sixteen.
+//!
+//! # How it is computed
+//!
+//! * **Incident paths, shared by a scan.** For one angle of incidence, `samples` paths are
+//!   traced once ([`Paths`]); each stores the *flights* (straight segments ending in a
+//!   vertex of scattering order `m`) whose next events it contributes: start depth `z₀`,
+//!   direction `k` and path matrix `W`, scaled as below. Every exit direction of a scan
+//!   reuses them.
+//! * **Next events integrated over the flight.** A flight's vertex lies at optical path
+//!   length `ℓ ~ Exp(1)` along it; the next-event weight `e^{−z/c₂}` is integrated over `ℓ`
+//!   in closed form ([`flight_escape`]). So the first flight gives exactly `c₂/(c₁ + c₂)`:
+//!   with `max_order = 1` the estimate is §9's single-scattering term (rough) or §4 exactly
+//!   (smooth). A downward flight of a finite layer reaches the substrate with probability
+//!   `e^{−L}`, whose own next event (`(ρ_b/π) c₂ D` at `z = τ`) is added the same way.
+//! * **Escape-weighted next events.** Summing the next events of *every* flight of a path
+//!   costs a phase matrix per flight and exit direction, and its variance is large: a path
+//!   that lingers under the surface in total internal reflection adds next events at every
+//!   vertex while losing no weight. Instead, a flight's next events `x(k_s)` are kept only
+//!   when the light leaving its vertex actually crosses the interface next, scaled by
+//!   `Δ/ε`: `Δ` the intensity that crossed, `ε = ∫ x₀₀ cos θs dΩs` the flight's expected
+//!   direct escape ([`RadiativeTransfer::escape_probability`], a quadrature over the
+//!   internal directions). Since `E[Δ | flight] = ε`, the estimate is unbiased for every
+//!   element; each path contributes a handful of flights; and the hemispherical integral of
+//!   a path's estimate is the intensity that actually left it, so the white furnace holds
+//!   path by path. The highest order kept (`max_order`) uses plain next events.
+//! * **Polarized orders, then depolarized ones.** Up to [`POLARIZED_ORDERS`] the full `W`
+//!   is carried, each new direction drawn from the intensity that the path's unpolarized
+//!   column scatters into, which keeps the weights bounded
+//!   ([`RadiativeTransfer::scatter_polarized`]); beyond, the light arriving at each vertex
+//!   is taken as unpolarized (its intensity kept: `W → e₀ ⊗ W₀·`), so a path carries one
+//!   scalar and the first row of `W` at the switch. The last scattering still polarizes
+//!   (its phase matrix's first column), as do the internal reflections and the exit. What
+//!   this neglects, and its measured size, is in the user documentation
+//!   (`docs/src/radiative-transfer.md`).
+//! * **The tail of high orders.** In a conservative half-space the chance of more than `m`
+//!   scatterings falls only like `m^{−1/2}`. Paths are traced to [`TRACED_ORDERS`]
+//!   scatterings (a depolarized step costs a few tens of nanoseconds). Light still inside
+//!   then, when the medium is lossless (`ω = 1`, and `τ = ∞` or `ρ_b = 1`), certainly
+//!   leaves; it is emitted as §5's totally diffuse bulk (a Lambertian source under the
+//!   interface with the `1/(1 − R)` of repeated internal reflection), which keeps energy
+//!   exactly for the smooth interface. Otherwise its weight is below `ω^M` and is dropped.
+//!   Weights of depolarized paths below [`ROULETTE_WEIGHT`] go through Russian roulette.
+//! * **Facets.** The entry and exit facets are drawn as in rough-subsurface: Owen-scrambled
+//!   Sobol points (dimensions 0–1 entry, 2–3 exit) through the smooth weighted map of
+//!   [`SmoothVisibleSlopes`], in 16 replicates whose spread gives the standard errors;
+//!   every facet of an internal reflection exactly (rejection) from the projected area the
+//!   upward ray sees. One exit facet serves all the flights of a path.
+//! * **Randomness.** Path `i` of incidence `θi` has its own PCG64 stream keyed by
+//!   `(seed, θi, i)`; the exit facets of a geometry are keyed by `(seed, θi, θs, φs)`. Paths
+//!   are traced in parallel and collected in order, and a geometry is evaluated on one
+//!   thread, so results are bit-identical on any number of threads.
+//! * In the plane of incidence each estimate is averaged with its mirror image, which
+//!   cancels the eight elements coupling `(I, Q)` with `(U, V)` (zero by symmetry).
+
+use super::facet::facet_projections;
+use super::rough_subsurface::{crossing_jones, REPLICATES};
+use super::{Component, Estimate, Mechanism};
+use crate::config::spec::range::UNIT;
+use crate::config::spec::shared::{ALBEDO, G, N, PHASE, SEED, WEIGHT};
+use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params, Range};
+use crate::geometry::{Geometry, Mode};
+use crate::phase::PhaseFunction;
+use crate::polar::fresnel::legendre_nodes;
+use crate::polar::{
+    fresnel_coefficients, internal_diffuse_reflectance, mueller_of_jones, mueller_of_real_jones,
+    Complex, Jones, Mueller, RealInterface, SpBasis, Stokes, Vec3,
+};
+use crate::sampling::{owen_uniform, sobol_bits, stream};
+use crate::slope::{normal_of_tilt, SlopeDistribution, SmoothVisibleSlopes, VisibleSlopes};
+use nalgebra::{Matrix4, Vector4};
+use rand::Rng;
+use rand_pcg::Pcg64;
+use rayon::prelude::*;
+use std::f64::consts::{PI, TAU};
+use std::sync::{Arc, Mutex};
+
+mod escape;
+mod next_event;
+mod paths;
+#[cfg(test)]
+mod tests;
+
+pub use escape::flight_escape;
+use escape::{escape_table, EscapeTable};
+use next_event::{Facets, Scramble};
+pub use paths::Paths;
+
+/// The largest number of paths per angle of incidence a model may ask for (the flights of
+/// every path are held in memory, a few kB a path).
+pub const MAX_PATHS: usize = 1_000_000;
+
+/// Scattering orders carried with the full 4×4 path matrix; beyond, the light arriving at
+/// a vertex is taken as unpolarized (module docs).
+pub const POLARIZED_ORDERS: u32 = 30;
+
+/// Scattering orders traced before the remaining light is emitted as a diffuse source
+/// (lossless media) or dropped (module docs).
+pub const TRACED_ORDERS: u32 = 100_000;
+
+/// Below this scalar weight a depolarized path survives Russian roulette with probability
+/// `weight / ROULETTE_WEIGHT` at weight `ROULETTE_WEIGHT`.
+pub const ROULETTE_WEIGHT: f64 = 0.02;
+
+/// Polarized multiple scattering beneath a smooth or rough binder surface, by Monte Carlo
+/// (THEORY.md Sec. 13, without the direct surface reflection, which is [`super::Facet`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RadiativeTransfer {
+    n: f64,
+    slopes: Option<SlopeDistribution>,
+    phase: PhaseFunction,
+    albedo: f64,
+    thickness: f64,
+    substrate: f64,
+    min_order: u32,
+    max_order: Option<u32>,
+    samples: usize,
+    seed: u64,
+    polarized_orders: u32,
+    traced_orders: u32,
+    /// `R` of THEORY.md Sec. 5 (the tail's diffuse source).
+    internal_reflectance: f64,
+    escape: Arc<EscapeTable>,
+    cache: PathCache,
+}
+
+/// The paths of the angles of incidence traced most recently. Paths are a pure function of
+/// the model and `θi`, so the cache changes no result; it spares a scan evaluated in
+/// several batches (an integral refined round by round) tracing the same paths again. A
+/// clone starts empty, so a model changed through a `with_…` method never sees the paths
+/// of the original.
+#[derive(Default)]
+struct PathCache(Mutex<Vec<(u64, Arc<Paths>)>>);
+
+/// Angles of incidence whose paths [`PathCache`] holds.
+const CACHED_ANGLES: usize = 6;
+
+impl Clone for PathCache {
+    fn clone(&self) -> Self {
+        PathCache::default()
+    }
+}
+
+impl PartialEq for PathCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for PathCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PathCache")
+    }
+}
+
+/// The parameters of a [`RadiativeTransfer`] (THEORY.md Sec. 13), named as in the model
+/// file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadiativeTransferParams {
+    /// The binder index `n` (real).
+    pub n: f64,
+    /// The slope distribution of the surface; `None` for a smooth surface.
+    pub slopes: Option<SlopeDistribution>,
+    /// The pigment phase function.
+    pub phase: PhaseFunction,
+    /// The single-scattering albedo `ω ∈ [0, 1]`.
+    pub albedo: f64,
+    /// The optical thickness `τ > 0` of the pigmented layer (`f64::INFINITY`: a half-space).
+    pub thickness: f64,
+    /// The reflectance `ρ_b ∈ [0, 1]` of the Lambertian substrate beneath a finite layer.
+    pub substrate: f64,
+    /// The lowest scattering order kept (`≥ 1`).
+    pub min_order: u32,
+    /// The highest scattering order kept; `None`: every order.
+    pub max_order: Option<u32>,
+    /// Light paths per angle of incidence, `1..=`[`MAX_PATHS`].
+    pub samples: usize,
+    /// The random seed (below 2⁵³).
+    pub seed: u64,
+}
+
+/// Optical thicknesses: positive, `inf` for a half-space.
+const THICKNESS: Range = Range::new(0.0, true, f64::INFINITY, false);
+/// Scattering orders.
+const ORDER: Range = Range::new(1.0, false, 1e9, false);
+/// Light paths per angle of incidence.
+const PATH_COUNT: Range = Range::new(1.0, false, MAX_PATHS as f64, false);
+
+impl Mechanism for RadiativeTransfer {
+    const SPEC: ComponentSpec = ComponentSpec {
+        type_name: "radiative-transfer",
+        doc: "Monte Carlo radiative transfer of the Stokes vector beneath a smooth or rough surface: every scattering order with the full phase matrix, internal reflections with retardance beyond the critical angle, optional finite layer over a Lambertian substrate (THEORY Sec. 13); add a facet component for the direct reflection",
+        modes: &[Mode::Reflection],
+        params: &[
+            N,
+            ParamSpec::new("slopes", "slope distribution of the exposed surface: { distribution, rms }, or \"smooth\" (the default) for a smooth surface", "", ParamKind::Slopes, Default::Name("smooth")),
+            G,
+            PHASE,
+            ALBEDO,
+            ParamSpec::new("thickness", "optical thickness tau of the pigmented layer, in extinction mean free paths (inf: a half-space)", "", ParamKind::Number(THICKNESS), Default::Number(f64::INFINITY)),
+            ParamSpec::new("substrate", "reflectance rho_b of the Lambertian substrate beneath a finite layer", "", ParamKind::Number(UNIT), Default::Number(0.0)),
+            ParamSpec::new("min_order", "lowest scattering order kept (a substrate reflection counts as one)", "", ParamKind::Integer(ORDER), Default::Number(1.0)),
+            ParamSpec::new("max_order", "highest scattering order kept, or \"all\" (the default)", "", ParamKind::Integer(ORDER), Default::Name("all")),
+            ParamSpec::new("samples", "light paths per angle of incidence, shared by every scattered direction", "", ParamKind::Integer(PATH_COUNT), Default::Number(4096.0)),
+            SEED,
+            WEIGHT,
+        ],
+        build: |p| Ok(Component::RadiativeTransfer(RadiativeTransfer::from_params(p)?)),
+    };
+
+    fn from_params(p: &Params<'_>) -> Result<Self, ParamError> {
+        let n = p.number("n")?;
+        let slopes = match p.value("slopes") {
+            None => None,
+            Some(toml::Value::String(s)) if s == "smooth" => None,
+            Some(_) => Some(p.slopes()?),
+        };
+        let phase = p.phase()?;
+        let albedo = p.number("albedo")?;
+        // `inf` (a half-space) is the one non-finite value accepted.
+        let thickness = match p.value("thickness") {
+            Some(toml::Value::Float(x)) if *x == f64::INFINITY => f64::INFINITY,
+            _ => p.number("thickness")?,
+        };
+        let substrate = p.number("substrate")?;
+        let min_order = p.number("min_order")? as u32;
+        let max_order = match p.value("max_order") {
+            None => None,
+            Some(toml::Value::String(s)) if s == "all" => None,
+            Some(_) => Some(p.number("max_order")? as u32),
+        };
+        if let Some(max) = max_order {
+            if max < min_order {
+                return Err(p.error(
+                    "max_order",
+                    format!("value {max} is below min_order = {min_order}"),
+                ));
+            }
+        }
+        RadiativeTransfer::new(RadiativeTransferParams {
+            n,
+            slopes,
+            phase,
+            albedo,
+            thickness,
+            substrate,
+            min_order,
+            max_order,
+            samples: p.number("samples")? as usize,
+            seed: p.number("seed")? as u64,
+        })
+    }
+
+    #[inline]
+    fn evaluate(&self, g: &Geometry, _: Mode) -> Mueller {
+        self.estimate(g).value
+    }
+
+    #[inline]
+    fn estimate_in(&self, g: &Geometry, _: Mode) -> Estimate {
+        self.estimate(g)
+    }
+
+    fn is_monte_carlo(&self) -> bool {
+        true
+    }
+}
+
+impl RadiativeTransfer {
+    /// The model of THEORY.md Sec. 13: a binder of real index `n` with the given surface
+    /// slopes (`None`: smooth), pigment phase function, single-scattering albedo
+    /// `ω ∈ [0, 1]`, optical thickness `τ > 0` (`f64::INFINITY` for a half-space) over a
+    /// Lambertian substrate of reflectance `ρ_b ∈ [0, 1]`, the scattering orders kept
+    /// (`min_order ≥ 1` to `max_order`, all when `None`), `samples` paths per angle of
+    /// incidence and a random `seed`, each in the range of [`RadiativeTransfer::SPEC`].
+    ///
+    /// # Errors
+    /// [`ParamError`] naming the parameter that is out of range.
+    pub fn new(params: RadiativeTransferParams) -> Result<Self, ParamError> {
+        let spec = Self::SPEC;
+        let RadiativeTransferParams {
+            n,
+            slopes,
+            phase,
+            albedo,
+            thickness,
+            substrate,
+            min_order,
+            max_order,
+            samples,
+            seed,
+        } = params;
+        let n = spec.check("n", n)?;
+        let albedo = spec.check("albedo", albedo)?;
+        if thickness.is_nan() || thickness <= 0.0 {
+            return Err(ParamError {
+                key: "thickness".into(),
+                message: format!(
+                    "value {thickness} is out of range; valid: {}",
+                    THICKNESS.describe("thickness")
+                ),
+            });
+        }
+        let substrate = spec.check("substrate", substrate)?;
+        spec.check("min_order", f64::from(min_order))?;
+        if let Some(max) = max_order {
+            spec.check("max_order", f64::from(max))?;
+        }
+        spec.check("samples", samples as f64)?;
+        spec.check("seed", seed as f64)?;
+        Ok(RadiativeTransfer {
+            n,
+            slopes,
+            phase,
+            albedo,
+            thickness,
+            substrate,
+            min_order,
+            max_order,
+            samples,
+            seed,
+            polarized_orders: POLARIZED_ORDERS,
+            traced_orders: TRACED_ORDERS,
+            internal_reflectance: internal_diffuse_reflectance(n),
+            escape: Arc::new(escape_table(n, slopes, thickness, &phase)),
+            cache: PathCache::default(),
+        })
+    }
+
+    /// The binder index.
+    pub fn index(&self) -> f64 {
+        self.n
+    }
+
+    /// Paths per angle of incidence.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    /// The random seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The same model with another seed.
+    pub fn with_seed(&self, seed: u64) -> Self {
+        RadiativeTransfer {
+            seed,
+            ..self.clone()
+        }
+    }
+
+    /// The same model with another number of paths.
+    pub fn with_samples(&self, samples: usize) -> Self {
+        RadiativeTransfer {
+            samples: samples.clamp(1, MAX_PATHS),
+            ..self.clone()
+        }
+    }
+
+    /// The same model with another number of orders carried fully polarized (default
+    /// [`POLARIZED_ORDERS`]), for measuring what the depolarized high orders neglect.
+    pub fn with_polarized_orders(&self, orders: u32) -> Self {
+        RadiativeTransfer {
+            polarized_orders: orders,
+            ..self.clone()
+        }
+    }
+
+    /// The same model traced to another number of orders before the tail treatment
+    /// (default [`TRACED_ORDERS`]), for measuring what the tail treatment neglects.
+    pub fn with_traced_orders(&self, orders: u32) -> Self {
+        RadiativeTransfer {
+            traced_orders: orders.max(1),
+            ..self.clone()
+        }
+    }
+
+    /// The number of randomized replicates (16, or fewer paths).
+    pub fn replicates(&self) -> usize {
+        REPLICATES.min(self.samples)
+    }
+
+    /// Whether the light left after the traced orders certainly escapes (a lossless medium),
+    /// so that the tail is emitted rather than dropped.
+    fn lossless(&self) -> bool {
+        self.albedo == 1.0 && (self.thickness.is_infinite() || self.substrate == 1.0)
+    }
+
+    fn uses_qmc(&self) -> bool {
+        self.slopes.is_some() && self.samples >= 4 * REPLICATES
+    }
+
+    /// The facet drawer of one side (`exit = false`: entry facets seen by `k`, travelling
+    /// down; `true`: exit facets seen by `k` leaving), keyed by `key`.
+    fn facets(&self, k: &Vec3, exit: bool, key: &[u64]) -> Facets {
+        let Some(slopes) = self.slopes else {
+            return Facets::Smooth;
+        };
+        let visible = if exit {
+            VisibleSlopes::exiting(slopes, k)
+        } else {
+            VisibleSlopes::incident(slopes, k)
+        };
+        if !self.uses_qmc() {
+            return Facets::Independent(visible);
+        }
+        let mut words = key.to_vec();
+        words.push(0x50b0_1000 + exit as u64);
+        Facets::Sobol(
+            Box::new(SmoothVisibleSlopes::new(visible)),
+            Scramble::new(&words, if exit { 2 } else { 0 }),
+        )
+    }
+
+    /// The paths of angle of incidence `theta_i` (radians): traced, or taken from the
+    /// cache of the angles traced most recently.
+    pub fn paths(&self, theta_i: f64) -> Arc<Paths> {
+        let bits = theta_i.to_bits();
+        if let Some((_, p)) = self
+            .cache
+            .0
+            .lock()
+            .expect("no panics while the cache is held")
+            .iter()
+            .find(|(b, _)| *b == bits)
+        {
+            return Arc::clone(p);
+        }
+        let paths = Arc::new(self.trace_paths(theta_i));
+        let mut cache = self
+            .cache
+            .0
+            .lock()
+            .expect("no panics while the cache is held");
+        if !cache.iter().any(|(b, _)| *b == bits) {
+            if cache.len() == CACHED_ANGLES {
+                cache.remove(0);
+            }
+            cache.push((bits, Arc::clone(&paths)));
+        }
+        paths
+    }
+}
