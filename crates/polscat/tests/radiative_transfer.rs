@@ -317,3 +317,48 @@ fn bad_orders_and_thickness_are_rejected_naming_the_key() {
     )
     .is_ok());
 }
+
+#[test]
+fn a_fully_depolarizing_pigment_is_the_depolarizing_hg_phase() {
+    // depolarization = 1 leaves only m00 of the phase matrix: the depolarizing HG of
+    // THEORY.md Sec. 3. The paths are drawn alike (the same intensity), so the two agree to
+    // rounding, far inside their errors; the interface still polarizes both.
+    let keys = "n = 1.5\nslopes = { distribution = \"gaussian\", rms = 0.2 }\ng = 0.4\nalbedo = 0.95\nsamples = 512";
+    let mixed = rt(&format!(
+        "{keys}\nphase = \"rayleigh-hg\"\ndepolarization = 1"
+    ));
+    let hg = rt(&format!("{keys}\nphase = \"hg\""));
+    for g in [geometry(30.0, 10.0, 0.0), geometry(60.0, 45.0, 120.0)] {
+        let (a, b) = (mixed.estimate(&g), hg.estimate(&g));
+        assert!(
+            (a.value - b.value).amax() < 1e-9 * a.value[(0, 0)],
+            "{}\n{}",
+            a.value,
+            b.value
+        );
+    }
+}
+
+#[test]
+fn depolarizing_pigment_keeps_less_polarization_in_multiply_scattered_light() {
+    // Orders 2 and above of an index-matched Rayleigh-HG half-space keep m11/m00 well above
+    // zero; scaling every element of each scattering but m00 by 1 − d shrinks it.
+    let g = geometry(45.0, 30.0, 0.0);
+    let m11 = |d: f64| {
+        let m = rt(&format!(
+            "n = 1.0\nphase = \"rayleigh-hg\"\ng = 0.3\nalbedo = 1\nmin_order = 2\nsamples = 2048\ndepolarization = {d}"
+        ));
+        let e = m.estimate(&g);
+        (
+            e.value[(1, 1)] / e.value[(0, 0)],
+            e.stderr[(1, 1)] / e.value[(0, 0)],
+        )
+    };
+    let (full, se_full) = m11(0.0);
+    let (half, se_half) = m11(0.5);
+    assert!(full > 10.0 * se_full, "m11/m00 {full} ± {se_full}");
+    assert!(
+        half < full - 5.0 * se_full.hypot(se_half) && half > 0.0,
+        "d = 0: {full} ± {se_full}; d = 0.5: {half} ± {se_half}"
+    );
+}

@@ -1,6 +1,7 @@
 //! Phase functions of pigment scattering inside the binder (THEORY.md Sec. 3).
 
 use crate::polar::{mueller_of_real_jones, rotator, Mueller, RealJones, SpBasis, Vec3};
+use nalgebra::Vector4;
 use std::f64::consts::PI;
 
 /// The Henyey–Greenstein phase function, normalized to 1 over the sphere, with asymmetry
@@ -207,6 +208,32 @@ impl PhaseFunction {
             }
         }
     }
+
+    /// The first column of [`PhaseFunction::mueller`]: the Stokes vector (sr⁻¹, in the s/p
+    /// basis of `k₂`) into which unpolarized light scatters from `k₁` to `k₂`, without the
+    /// full matrix. Unpolarized light is unchanged by a rotation of its basis, so only
+    /// `R_out` matters: with `ê = cos χ ŝ₂ + sin χ p̂₂` the scattering plane's normal, the
+    /// column is `m00 (1, P cos 2χ, P sin 2χ, 0)`, `P = sin²θ/(1 + cos²θ)` the degree of
+    /// polarization of Rayleigh–Gans scattering (THEORY.md Sec. 3). `b₁` is used only to
+    /// fix `ê` at `θ = 0` or `π`, where `P = 0`.
+    #[inline]
+    pub fn first_column(&self, k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> Vector4<f64> {
+        let c = k1.dot(k2).clamp(-1.0, 1.0);
+        let m00 = match self.kind {
+            PhaseKind::RayleighHg | PhaseKind::Hg => self.hg.eval(c),
+            PhaseKind::Rayleigh => rayleigh_density(c),
+        };
+        if self.kind == PhaseKind::Hg {
+            return Vector4::new(m00, 0.0, 0.0, 0.0);
+        }
+        let cross = k1.cross(k2);
+        let len = cross.norm();
+        let e = if len > 1e-9 { cross / len } else { b1.s };
+        let (es, ep) = (e.dot(&b2.s), e.dot(&b2.p));
+        let c2 = c * c;
+        let q = m00 * (1.0 - c2) / (1.0 + c2);
+        Vector4::new(m00, q * (es * es - ep * ep), q * 2.0 * es * ep, 0.0)
+    }
 }
 
 #[cfg(test)]
@@ -253,6 +280,31 @@ mod tests {
         let col = m.column(0);
         let dop = (col[1].powi(2) + col[2].powi(2) + col[3].powi(2)).sqrt() / col[0];
         assert!((dop - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn unpolarized_light_scatters_into_the_first_column_of_the_phase_matrix() {
+        let hg = HenyeyGreenstein::new(0.6).unwrap();
+        let k1 = Vec3::new(0.3, -0.2, -0.9).normalize();
+        for kind in [PhaseKind::RayleighHg, PhaseKind::Hg, PhaseKind::Rayleigh] {
+            let phase = PhaseFunction { hg, kind };
+            for k2 in [
+                Vec3::new(-0.2, 0.5, 0.7),
+                Vec3::new(0.9, 0.1, 0.2),
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(0.3, -0.2, -0.9),
+                Vec3::new(-0.3, 0.2, 0.9),
+            ] {
+                let k2 = k2.normalize();
+                let (b1, b2) = (SpBasis::of(&k1), SpBasis::of(&k2));
+                let full = phase.mueller(&k1, &b1, &k2, &b2).column(0).into_owned();
+                let column = phase.first_column(&k1, &b1, &k2, &b2);
+                assert!(
+                    (full - column).amax() < 1e-14 * full[0],
+                    "{kind:?} {k2:?}: {full:?} vs {column:?}"
+                );
+            }
+        }
     }
 
     #[test]

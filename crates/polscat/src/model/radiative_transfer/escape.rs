@@ -226,6 +226,7 @@ impl RadiativeTransfer {
         arriving: &Vector4<f64>,
     ) -> f64 {
         let table = self.escape_table();
+        let unpolarized = arriving[1] == 0.0 && arriving[2] == 0.0 && arriving[3] == 0.0;
         let mut total = 0.0;
         for node in &table.nodes {
             let (escape, _) = flight_escape(z0, k.z, node.c, self.thickness);
@@ -234,8 +235,11 @@ impl RadiativeTransfer {
             }
             let mut ring = 0.0;
             for &(kp, bp) in &node.ring {
-                let p = self.phase.mueller(k, basis, &kp, &bp);
-                let out = p * arriving;
+                let out = if unpolarized {
+                    self.phase_column(k, basis, &kp, &bp) * arriving[0]
+                } else {
+                    self.phase_matrix(k, basis, &kp, &bp) * arriving
+                };
                 ring += node.tau[0] * out[0] + node.tau[1] * out[1];
             }
             total += node.weight * escape * ring;

@@ -118,6 +118,8 @@ pub struct RadiativeTransfer {
     n: f64,
     slopes: Option<SlopeDistribution>,
     phase: PhaseFunction,
+    /// The fraction `d` of each scattering's light that the pigment depolarizes.
+    depolarization: f64,
     albedo: f64,
     thickness: f64,
     substrate: f64,
@@ -172,6 +174,9 @@ pub struct RadiativeTransferParams {
     pub slopes: Option<SlopeDistribution>,
     /// The pigment phase function.
     pub phase: PhaseFunction,
+    /// The fraction `d ∈ [0, 1]` of each scattering's light that the pigment depolarizes:
+    /// the phase matrix is `(1 − d) P + d p e₀e₀ᵀ` (`p` its `m00`); 0 for THEORY's `P`.
+    pub depolarization: f64,
     /// The single-scattering albedo `ω ∈ [0, 1]`.
     pub albedo: f64,
     /// The optical thickness `τ > 0` of the pigmented layer (`f64::INFINITY`: a half-space).
@@ -205,6 +210,7 @@ impl Mechanism for RadiativeTransfer {
             ParamSpec::new("slopes", "slope distribution of the exposed surface: { distribution, rms }, or \"smooth\" (the default) for a smooth surface", "", ParamKind::Slopes, Default::Name("smooth")),
             G,
             PHASE,
+            ParamSpec::new("depolarization", "fraction d of each scattering's light that the pigment depolarizes: the phase matrix becomes (1 - d) P + d m00 (every element but m00 scaled by 1 - d); 0, the default, is the phase matrix of THEORY Sec. 3. Real grains larger than the wavelength polarize and keep polarization less than Rayleigh-Gans scatterers", "", ParamKind::Number(UNIT), Default::Number(0.0)),
             ALBEDO,
             ParamSpec::new("thickness", "optical thickness tau of the pigmented layer, in extinction mean free paths (inf: a half-space)", "", ParamKind::Number(THICKNESS), Default::Number(f64::INFINITY)),
             ParamSpec::new("substrate", "reflectance rho_b of the Lambertian substrate beneath a finite layer", "", ParamKind::Number(UNIT), Default::Number(0.0)),
@@ -225,6 +231,7 @@ impl Mechanism for RadiativeTransfer {
             Some(_) => Some(p.slopes()?),
         };
         let phase = p.phase()?;
+        let depolarization = p.number("depolarization")?;
         let albedo = p.number("albedo")?;
         // `inf` (a half-space) is the one non-finite value accepted.
         let thickness = match p.value("thickness") {
@@ -250,6 +257,7 @@ impl Mechanism for RadiativeTransfer {
             n,
             slopes,
             phase,
+            depolarization,
             albedo,
             thickness,
             substrate,
@@ -291,6 +299,7 @@ impl RadiativeTransfer {
             n,
             slopes,
             phase,
+            depolarization,
             albedo,
             thickness,
             substrate,
@@ -301,6 +310,7 @@ impl RadiativeTransfer {
         } = params;
         let n = spec.check("n", n)?;
         let albedo = spec.check("albedo", albedo)?;
+        let depolarization = spec.check("depolarization", depolarization)?;
         if thickness.is_nan() || thickness <= 0.0 {
             return Err(ParamError {
                 key: "thickness".into(),
@@ -321,6 +331,7 @@ impl RadiativeTransfer {
             n,
             slopes,
             phase,
+            depolarization,
             albedo,
             thickness,
             substrate,
@@ -334,6 +345,33 @@ impl RadiativeTransfer {
             escape: Arc::new(escape_table(n, slopes, thickness, &phase)),
             cache: PathCache::default(),
         })
+    }
+
+    /// The pigment's phase matrix (sr⁻¹) from `k₁` to `k₂` between their s/p bases, with
+    /// the fraction `d` of each scattering depolarized: THEORY.md Sec. 3's `P` with every
+    /// element but `m00` scaled by `1 − d`.
+    #[inline]
+    fn phase_matrix(&self, k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> Mueller {
+        let mut p = self.phase.mueller(k1, b1, k2, b2);
+        if self.depolarization > 0.0 {
+            let m00 = p[(0, 0)];
+            p *= 1.0 - self.depolarization;
+            p[(0, 0)] = m00;
+        }
+        p
+    }
+
+    /// The first column of [`RadiativeTransfer::phase_matrix`]: what unpolarized light
+    /// scatters into.
+    #[inline]
+    fn phase_column(&self, k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> Vector4<f64> {
+        let mut p = self.phase.first_column(k1, b1, k2, b2);
+        if self.depolarization > 0.0 {
+            let keep = 1.0 - self.depolarization;
+            p[1] *= keep;
+            p[2] *= keep;
+        }
+        p
     }
 
     /// The binder index.

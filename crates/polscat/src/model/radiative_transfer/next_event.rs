@@ -100,7 +100,7 @@ impl RadiativeTransfer {
         for f in &paths.polarized[record.polarized.0 as usize..record.polarized.1 as usize] {
             let (escape, bottom) = flight_escape(f.z, f.k.z, c2, tau);
             if escape > 0.0 {
-                let p = self.phase.mueller(&f.k, &f.basis, &e.k, &e.basis);
+                let p = self.phase_matrix(&f.k, &f.basis, &e.k, &e.basis);
                 sum += p * f.w * (self.albedo * escape);
             }
             if bottom > 0.0 && lambert > 0.0 {
@@ -116,8 +116,8 @@ impl RadiativeTransfer {
             for f in &paths.depolarized[d0 as usize..d1 as usize] {
                 let (escape, bottom) = flight_escape(f.z, f.k.z, c2, tau);
                 if escape > 0.0 {
-                    let p = self.phase.mueller(&f.k, &f.basis, &e.k, &e.basis);
-                    column += p.column(0) * (f.s * self.albedo * escape);
+                    column += self.phase_column(&f.k, &f.basis, &e.k, &e.basis)
+                        * (f.s * self.albedo * escape);
                 }
                 if bottom > 0.0 {
                     column[0] += f.s * lambert * bottom;

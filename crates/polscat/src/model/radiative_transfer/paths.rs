@@ -230,7 +230,7 @@ impl RadiativeTransfer {
         loop {
             let (k_new, cos_t) = self.scatter(k, basis, rng);
             let b_new = SpBasis::of(&k_new);
-            let p = self.phase.mueller(k, basis, &k_new, &b_new);
+            let p = self.phase_matrix(k, basis, &k_new, &b_new);
             let m00 = self.phase.density(cos_t);
             let q = (p.row(0) * stokes)[0];
             if rng.gen::<f64>() * m00 * (1.0 + polarized) <= q {
@@ -327,8 +327,8 @@ impl RadiativeTransfer {
                     let mr = mr.expect("asked for the full matrix");
                     let transmitted;
                     if let Some((k0, b0, cos_t)) = scattered.take() {
-                        let p = self.phase.mueller(&k0, &b0, &k, &basis);
-                        leaving = p.column(0) * (s / self.phase.density(cos_t));
+                        leaving = self.phase_column(&k0, &b0, &k, &basis)
+                            * (s / self.phase.density(cos_t));
                     }
                     if depolarized {
                         let after = mr * leaving;

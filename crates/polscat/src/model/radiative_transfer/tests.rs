@@ -70,6 +70,7 @@ mod escapes {
                 hg: HenyeyGreenstein::new(g).unwrap(),
                 kind: PhaseKind::RayleighHg,
             },
+            depolarization: 0.0,
             albedo: 0.9,
             thickness: f64::INFINITY,
             substrate: 0.0,
