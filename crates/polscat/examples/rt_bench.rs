@@ -106,14 +106,18 @@ fn smooth(albedo: f64, samples: usize) -> RadiativeTransfer {
 
 /// The largest differences between two scans: of m00 relative to m00, and of the other
 /// elements relative to m00, with the largest of the combined standard errors likewise.
-fn compare(a: &[Estimate], b: &[Estimate]) -> (f64, f64, f64, f64) {
+fn compare(a: &[Estimate], b: &[Estimate]) -> (f64, f64, f64, f64, f64) {
     let (mut d00, mut d, mut s00, mut s) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut sigmas = 0.0f64;
     for (x, y) in a.iter().zip(b) {
         let m00 = y.value[(0, 0)];
         for i in 0..4 {
             for j in 0..4 {
                 let diff = (x.value[(i, j)] - y.value[(i, j)]).abs() / m00;
                 let se = x.stderr[(i, j)].hypot(y.stderr[(i, j)]) / m00;
+                if se > 0.0 {
+                    sigmas = sigmas.max(diff / se);
+                }
                 if i + j == 0 {
                     d00 = d00.max(diff);
                     s00 = s00.max(se);
@@ -124,7 +128,7 @@ fn compare(a: &[Estimate], b: &[Estimate]) -> (f64, f64, f64, f64) {
             }
         }
     }
-    (d00, d, s00, s)
+    (d00, d, s00, s, sigmas)
 }
 
 fn truncation() {
@@ -147,7 +151,7 @@ fn truncation() {
                 .iter()
                 .map(|g| short.estimate_with(&paths, g))
                 .collect();
-            let (d00, d, s00, s) = compare(&e, &e_ref);
+            let (d00, d, s00, s, _) = compare(&e, &e_ref);
             println!(
                 "{albedo:>7} {m:>8} {:>12.2e} {d00:>12.2e} {d:>12.2e} {s00:>12.2e} {s:>12.2e}",
                 paths.tail_weight()
@@ -160,8 +164,8 @@ fn truncation() {
     }
     println!("orders carried fully polarized (default 30) against more:");
     println!(
-        "{:>7} {:>8} {:>12} {:>12} {:>12} {:>12}",
-        "albedo", "K", "max Δm00/m00", "max Δmij/m00", "(se00/m00)", "(se/m00)"
+        "{:>7} {:>8} {:>12} {:>12} {:>12} {:>12} {:>10}",
+        "albedo", "K", "max Δm00/m00", "max Δmij/m00", "(se00/m00)", "(se/m00)", "max |Δ|/σ"
     );
     for albedo in [1.0, 0.999] {
         let base = smooth(albedo, 16384);
@@ -169,8 +173,10 @@ fn truncation() {
         for k in [100u32, 300] {
             let more = base.with_polarized_orders(k);
             let e: Vec<Estimate> = geometries.iter().map(|g| more.estimate(g)).collect();
-            let (d00, d, s00, s) = compare(&e_base, &e);
-            println!("{albedo:>7} {k:>8} {d00:>12.2e} {d:>12.2e} {s00:>12.2e} {s:>12.2e}");
+            let (d00, d, s00, s, sigmas) = compare(&e_base, &e);
+            println!(
+                "{albedo:>7} {k:>8} {d00:>12.2e} {d:>12.2e} {s00:>12.2e} {s:>12.2e} {sigmas:>10.2}"
+            );
         }
     }
 }

@@ -187,6 +187,34 @@ impl RadiativeTransfer {
         (k_r, b_r, Some(m), r00)
     }
 
+    /// A direction scattered from `k` with `cos θ` drawn from the phase function's `m00`
+    /// and a uniform azimuth, and that `cos θ`, for unpolarized light, whose scattering
+    /// needs no s/p basis: the azimuth is measured in the branchless orthonormal frame of
+    /// Duff et al. (J. Comput. Graph. Tech. 6(1), 2017), its cosine and sine drawn by
+    /// Marsaglia's polar rejection (no trigonometric call), and the unit length kept by one
+    /// Newton step (`|k|² = 1 + ε` becomes `1 + O(ε²)`).
+    #[inline]
+    pub(super) fn scatter_unpolarized(&self, k: &Vec3, rng: &mut Pcg64) -> (Vec3, f64) {
+        let cos_t = self.phase.sample_cos_theta(rng.gen::<f64>());
+        let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+        let (cos_p, sin_p) = loop {
+            let x = 2.0 * rng.gen::<f64>() - 1.0;
+            let y = 2.0 * rng.gen::<f64>() - 1.0;
+            let r2 = x * x + y * y;
+            if r2 < 1.0 && r2 > 1e-12 {
+                // The angle of (x, y) doubled: uniform on the circle.
+                break ((x * x - y * y) / r2, 2.0 * x * y / r2);
+            }
+        };
+        let sign = 1f64.copysign(k.z);
+        let a = -1.0 / (sign + k.z);
+        let b = k.x * k.y * a;
+        let t1 = Vec3::new(1.0 + sign * k.x * k.x * a, sign * b, -sign * k.x);
+        let t2 = Vec3::new(b, sign + k.y * k.y * a, -k.y);
+        let v = k * cos_t + (t1 * cos_p + t2 * sin_p) * sin_t;
+        (v * (1.5 - 0.5 * v.norm_squared()), cos_t)
+    }
+
     /// A direction scattered from `k` (basis `basis`) with `cos θ` drawn from the phase
     /// function's `m00`, and that `cos θ`.
     #[inline]
@@ -273,13 +301,24 @@ impl RadiativeTransfer {
         // vertex has the intensity `s` (times the path's row) and the light leaving one the
         // Stokes vector `leaving`.
         let mut w = t1 * weight;
+        // The entry's diattenuation: the first row of T₁ over its m00.
+        let entry = [
+            1.0,
+            t1[(0, 1)] / t1[(0, 0)],
+            t1[(0, 2)] / t1[(0, 0)],
+            t1[(0, 3)] / t1[(0, 0)],
+        ];
         let mut depolarized = false;
         let mut s = 0.0;
         let mut leaving = Vector4::<f64>::zeros();
         // For a depolarized path: the scattering that `leaving` is still to be computed from
-        // (direction before it, its basis, cos θ), needed only if the light meets the
-        // interface before the next vertex.
-        let mut scattered: Option<(Vec3, SpBasis, f64)> = None;
+        // (direction before it, cos θ), needed only if the light meets the interface before
+        // the next vertex.
+        let mut scattered: Option<(Vec3, f64)> = None;
+        // Whether `basis` lags behind `k`: a depolarized path's steps draw directions
+        // without it, and it is found again where it matters (the interface; the stored
+        // flights find theirs in `store`).
+        let mut stale = false;
         let mut z = 0.0;
         // The order of the vertex the current flight ends in.
         let mut m: u32 = 1;
@@ -323,11 +362,15 @@ impl RadiativeTransfer {
                     if bounces == 64 {
                         return out;
                     }
+                    if stale {
+                        basis = SpBasis::of(&k);
+                        stale = false;
+                    }
                     let (k_r, b_r, mr, _) = self.reflect(&k, &basis, true, &mut rng);
                     let mr = mr.expect("asked for the full matrix");
                     let transmitted;
-                    if let Some((k0, b0, cos_t)) = scattered.take() {
-                        leaving = self.phase_column(&k0, &b0, &k, &basis)
+                    if let Some((k0, cos_t)) = scattered.take() {
+                        leaving = self.phase_column(&k0, &SpBasis::of(&k0), &k, &basis)
                             * (s / self.phase.density(cos_t));
                     }
                     if depolarized {
@@ -364,8 +407,12 @@ impl RadiativeTransfer {
             pending = None;
             if !depolarized && m > self.polarized_orders {
                 // The light arriving at a vertex of order above polarized_orders is taken as
-                // unpolarized (module docs).
-                out.row = [w[(0, 0)], w[(0, 1)], w[(0, 2)], w[(0, 3)]];
+                // unpolarized, and how its intensity depends on the incident polarization as
+                // the entry's diattenuation alone: what the polarized orders added to the row
+                // is a memory of the light's polarization inside, which those orders have
+                // lost (module docs).
+                let w00 = w[(0, 0)];
+                out.row = [w00, w00 * entry[1], w00 * entry[2], w00 * entry[3]];
                 if out.row[0] <= 0.0 {
                     return out;
                 }
@@ -416,20 +463,20 @@ impl RadiativeTransfer {
                 let (sp, cp) = (TAU * rng.gen::<f64>()).sin_cos();
                 k = Vec3::new(sin_up * cp, sin_up * sp, cos_up);
                 basis = SpBasis::of(&k);
+                stale = false;
                 m += 1;
                 continue;
             }
             // Scatter at the vertex of order m.
             if depolarized {
-                let (k_new, cos_t) = self.scatter(&k, &basis, &mut rng);
-                let b_new = SpBasis::of(&k_new);
+                let (k_new, cos_t) = self.scatter_unpolarized(&k, &mut rng);
                 s *= self.albedo;
                 if !roulette(&mut s, &mut rng) {
                     return out;
                 }
-                scattered = Some((k, basis, cos_t));
+                scattered = Some((k, cos_t));
                 k = k_new;
-                basis = b_new;
+                stale = true;
             } else {
                 let (k_new, b_new, p, density) = self.scatter_polarized(&k, &basis, &w, &mut rng);
                 w = p * w * (self.albedo / density);
@@ -452,7 +499,7 @@ impl RadiativeTransfer {
             None => out.depolarized.push(DepolarizedFlight {
                 z: f.z,
                 k: f.k,
-                basis: f.basis,
+                basis: SpBasis::of(&f.k),
                 s: f.s * factor,
             }),
         }
@@ -465,11 +512,11 @@ impl RadiativeTransfer {
         if transmitted <= 0.0 {
             return;
         }
-        let arriving = match f.w {
-            Some(w) => w.column(0).into_owned(),
-            None => Vector4::new(f.s, 0.0, 0.0, 0.0),
+        let (arriving, basis) = match f.w {
+            Some(w) => (w.column(0).into_owned(), f.basis),
+            None => (Vector4::new(f.s, 0.0, 0.0, 0.0), SpBasis::of(&f.k)),
         };
-        let escape = self.escape_probability(f.z, &f.k, &f.basis, &arriving);
+        let escape = self.escape_probability(f.z, &f.k, &basis, &arriving);
         if escape > 0.0 {
             self.store(out, f, transmitted / escape);
         }
