@@ -59,6 +59,20 @@ pub(super) fn block_of_real_jones(j: &RealJones, scale: f64) -> Block {
     ]
 }
 
+/// A crossing of the surface as the pairs see it: a value that can be copied into the exit
+/// slot of a replicate, with the importance weight of its facet.
+pub(super) trait Crossed: Copy {
+    /// The importance weight of the facet (1 unless drawn by the weighted smooth map).
+    fn weight(&self) -> f64;
+}
+
+impl Crossed for Crossing {
+    #[inline]
+    fn weight(&self) -> f64 {
+        self.weight
+    }
+}
+
 /// One crossing of the rough interface by a ray, with its power-normalized Jones matrix.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Crossing {
@@ -302,7 +316,10 @@ mod tests {
         let visible = VisibleSlopes::exiting(model.slopes, &k_s);
         let mut rng = crate::sampling::stream(&[9]);
         let mut checked = 0;
-        for inc in side.crossings.iter().flatten().take(50) {
+        let crate::model::rough_subsurface::Crossings::Bare(crossings) = &side.crossings else {
+            unreachable!()
+        };
+        for inc in crossings.iter().flatten().take(50) {
             let tilt = visible.sample(|| rng.gen::<f64>());
             let Some(out) = Crossing::leaving(&model.surface, tilt, 1.0, &k_s, &b_s) else {
                 continue;

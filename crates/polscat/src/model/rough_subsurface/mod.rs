@@ -49,20 +49,23 @@
 //!   [`RoughSubsurface::with_qmc`]`(false)` gives plain independent pairs (each facet
 //!   exact by rejection), with the error from their sample variance.
 
+mod coated;
 mod crossing;
 mod pairs;
 
 use super::{Component, Estimate, Mechanism};
 use crate::config::spec::range::UNIT;
-use crate::config::spec::shared::{ALBEDO, G, N, PHASE, SAMPLES, SEED, SLOPES, WEIGHT};
+use crate::config::spec::shared::{ALBEDO, FILMS, G, N, PHASE, SAMPLES, SEED, SLOPES, WEIGHT};
 use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params};
 use crate::geometry::{Geometry, Mode};
 use crate::phase::PhaseFunction;
 use crate::polar::{
-    internal_diffuse_reflectance, BasisChange, Mueller, RealInterface, SpBasis, Stokes,
+    internal_diffuse_reflectance, BasisChange, Coating, Complex, Film, Interface, Mueller,
+    RealInterface, SpBasis, Stokes,
 };
 use crate::sampling::{Moments, StokesMoments, StreamKey};
 use crate::slope::{SlopeDistribution, VisibleSlopes};
+use coated::{CoatedCrossing, FullBlock};
 pub(in crate::model) use crossing::crossing_jones;
 use crossing::{Block, Crossing, BLOCK_INDEX};
 use nalgebra::Matrix4;
@@ -118,8 +121,12 @@ pub enum Sampling {
 /// reflection, which is [`super::Facet`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RoughSubsurface {
-    /// The rough binder surface, of real index; each facet is a piece of it.
+    /// The rough binder surface, of real index; each facet is a piece of it. With films, it
+    /// still refracts (the films do not change directions in the binder).
     surface: RealInterface,
+    /// The surface coated with thin films, whose complex amplitudes replace the bare ones
+    /// on every facet (THEORY.md Sec. 14); `None` without films.
+    coated: Option<Interface>,
     slopes: SlopeDistribution,
     phase: PhaseFunction,
     albedo: f64,
@@ -139,8 +146,16 @@ pub struct RoughSubsurface {
 #[derive(Clone, Debug)]
 pub struct IncidentSide {
     theta_i: f64,
-    /// `None` where the refracted ray points up (the pair contributes nothing).
-    crossings: Vec<Option<Crossing>>,
+    crossings: Crossings,
+}
+
+/// The incident crossings of an [`IncidentSide`], `None` where the refracted ray points up
+/// (the pair contributes nothing): real Jones matrices through the bare surface, complex
+/// ones through a coated surface.
+#[derive(Clone, Debug)]
+enum Crossings {
+    Bare(Vec<Option<Crossing>>),
+    Coated(Vec<Option<CoatedCrossing>>),
 }
 
 impl IncidentSide {
@@ -148,6 +163,40 @@ impl IncidentSide {
     pub fn theta_i(&self) -> f64 {
         self.theta_i
     }
+
+    /// The number of pairs (incident rays, lost ones included).
+    fn len(&self) -> usize {
+        match &self.crossings {
+            Crossings::Bare(c) => c.len(),
+            Crossings::Coated(c) => c.len(),
+        }
+    }
+}
+
+/// Where each entry of a [`FullBlock`] sits in the Mueller matrix: row by row.
+const FULL_INDEX: [(usize, usize); 16] = {
+    let mut index = [(0, 0); 16];
+    let mut k = 0;
+    while k < 16 {
+        index[k] = (k / 4, k % 4);
+        k += 1;
+    }
+    index
+};
+
+/// The estimate whose mean and standard error of entry `k` belong at `index[k]`.
+fn estimate_of<const K: usize>(
+    mean: &[f64; K],
+    se: &[f64; K],
+    index: &[(usize, usize); K],
+) -> Estimate {
+    let mut value = Mueller::zeros();
+    let mut stderr = Mueller::zeros();
+    for (k, &(r, c)) in index.iter().enumerate() {
+        value[(r, c)] = mean[k];
+        stderr[(r, c)] = se[k];
+    }
+    Estimate { value, stderr }
 }
 
 /// The parameters of a [`RoughSubsurface`] (THEORY.md Sec. 9), named as in the model file.
@@ -186,6 +235,7 @@ impl Mechanism for RoughSubsurface {
             SAMPLES.with_doc("facet-normal pairs per geometry"),
             SEED,
             ParamSpec::new("sampling", "\"quasi-random\": Owen-scrambled Sobol points in 16 replicates, most precise at 16 times a power of two samples (from 64 samples on; fewer are independent pairs); \"independent\": independent pairs, as in the paper", "", ParamKind::Choice(&["quasi-random", "independent"]), Default::Name("quasi-random")),
+            FILMS,
             WEIGHT,
         ],
         build: |p| Ok(Component::RoughSubsurface(RoughSubsurface::from_params(p)?)),
@@ -204,7 +254,8 @@ impl Mechanism for RoughSubsurface {
                 "independent" => Sampling::Independent,
                 _ => Sampling::Sobol,
             },
-        })
+        })?
+        .with_films(&p.films()?, p.wavelength())
     }
 
     #[inline]
@@ -250,6 +301,7 @@ impl RoughSubsurface {
         let r = internal_diffuse_reflectance(n);
         Ok(RoughSubsurface {
             surface: RealInterface::new(n),
+            coated: None,
             slopes,
             phase,
             albedo,
@@ -262,9 +314,53 @@ impl RoughSubsurface {
         })
     }
 
+    /// The same model beneath the surface coated with `films` (listed as grown on the
+    /// binder) at vacuum wavelength `wavelength` (µm), THEORY.md Sec. 14: every facet
+    /// carries the films, so both crossings take the coated amplitudes, and the internal
+    /// reflectance `R` of the diffuse bulk is that of the coated surface. Without films, the
+    /// model itself.
+    ///
+    /// # Errors
+    /// [`ParamError`] naming `films` for a non-physical film or wavelength, or `n` when
+    /// the binder index is not above 1 (the coated `R` needs a critical angle).
+    pub fn with_films(self, films: &[Film], wavelength: f64) -> Result<Self, ParamError> {
+        if films.is_empty() {
+            return Ok(RoughSubsurface {
+                coated: None,
+                ..self
+            });
+        }
+        let n = self.surface.n();
+        if n <= 1.0 {
+            return Err(ParamError {
+                key: "n".into(),
+                message: format!(
+                    "value {n} must exceed 1 beneath films (the internal reflectance of a coated binder is integrated up to its critical angle)"
+                ),
+            });
+        }
+        let coating =
+            Coating::new(Complex::new(n, 0.0), films, wavelength).map_err(|e| ParamError {
+                key: "films".into(),
+                message: e.to_string(),
+            })?;
+        let coated = Interface::coated(coating);
+        let r = coated.internal_diffuse_reflectance();
+        Ok(RoughSubsurface {
+            coated: Some(coated),
+            diffuse_factor: self.reflectance / (PI * (1.0 - self.reflectance * r) * n * n),
+            ..self
+        })
+    }
+
     /// The binder index.
     pub fn index(&self) -> f64 {
         self.surface.n()
+    }
+
+    /// The surface coated with films, if it is.
+    pub fn coated(&self) -> Option<&Interface> {
+        self.coated.as_ref()
     }
 
     /// The slope distribution of the surface.
@@ -330,12 +426,23 @@ impl RoughSubsurface {
         let mut rng = StreamKey::incidence(self.seed, INCIDENT_FACETS, theta_i).stream();
         let key = StreamKey::incidence(self.seed, INCIDENT_POINTS, theta_i);
         let drawer = self.drawer(&visible, &key, 0);
-        let crossings = (0..self.samples)
-            .map(|index| {
-                let (tilt, weight) = self.draw(&visible, &drawer, index, &mut rng);
-                Crossing::entering(&self.surface, tilt, weight, &k_i, &b_i)
-            })
-            .collect();
+        let tilts = (0..self.samples).map(|index| self.draw(&visible, &drawer, index, &mut rng));
+        let crossings = match &self.coated {
+            None => Crossings::Bare(
+                tilts
+                    .map(|(tilt, weight)| {
+                        Crossing::entering(&self.surface, tilt, weight, &k_i, &b_i)
+                    })
+                    .collect(),
+            ),
+            Some(coated) => Crossings::Coated(
+                tilts
+                    .map(|(tilt, weight)| {
+                        CoatedCrossing::entering(&self.surface, coated, tilt, weight, &k_i, &b_i)
+                    })
+                    .collect(),
+            ),
+        };
         IncidentSide { theta_i, crossings }
     }
 
@@ -359,14 +466,16 @@ impl RoughSubsurface {
     /// (see [`RoughSubsurface::incident_side`]): the mean over the pairs and the standard
     /// error of every element (zero for the six elements that are exactly zero).
     pub fn estimate_with(&self, side: &IncidentSide, g: &Geometry) -> Estimate {
-        let (mean, se) = self.moments(side, g, |b| *b);
-        let mut value = Mueller::zeros();
-        let mut stderr = Mueller::zeros();
-        for (k, &(r, c)) in BLOCK_INDEX.iter().enumerate() {
-            value[(r, c)] = mean[k];
-            stderr[(r, c)] = se[k];
+        match side.crossings {
+            Crossings::Bare(_) => {
+                let (mean, se) = self.moments(side, g, |b| *b);
+                estimate_of(&mean, &se, &BLOCK_INDEX)
+            }
+            Crossings::Coated(_) => {
+                let (mean, se) = self.coated_moments(side, g, |b| *b);
+                estimate_of(&mean, &se, &FULL_INDEX)
+            }
         }
-        Estimate { value, stderr }
     }
 
     /// [`RoughSubsurface::estimate_with`] written in another polarization basis
@@ -386,6 +495,13 @@ impl RoughSubsurface {
         // A = 1 ⊕ A_QU ⊕ a_VV and B likewise (the Mueller matrices of real orthogonal
         // Jones matrices), so per pair only the Q, U rows and columns and m33 change.
         let (a, b) = (change.scattered_mueller(), change.incident_mueller());
+        if let Crossings::Coated(_) = side.crossings {
+            let (mean, se) = self.coated_moments(side, g, |m| {
+                let f = a * Mueller::from_row_slice(m) * b;
+                std::array::from_fn(|k| f[(k / 4, k % 4)])
+            });
+            return estimate_of(&mean, &se, &FULL_INDEX);
+        }
         let a_qu = a.fixed_view::<2, 2>(1, 1).into_owned();
         let b_qu = b.fixed_view::<2, 2>(1, 1).into_owned();
         let vv = a[(3, 3)] * b[(3, 3)];
@@ -406,13 +522,7 @@ impl RoughSubsurface {
                 vv * m[9],
             ]
         });
-        let mut value = Mueller::zeros();
-        let mut stderr = Mueller::zeros();
-        for (k, &(r, c)) in BLOCK_INDEX.iter().enumerate() {
-            value[(r, c)] = mean[k];
-            stderr[(r, c)] = se[k];
-        }
-        Estimate { value, stderr }
+        estimate_of(&mean, &se, &BLOCK_INDEX)
     }
 
     /// The estimate at one geometry (draws the incident side itself).
@@ -440,8 +550,15 @@ impl RoughSubsurface {
             )
         };
         let mut moments = StokesMoments::new(self.replicates());
-        self.for_each_pair(side, g, |index, b| moments.add(index, &stokes(b)));
-        moments.mean_and_covariance(side.crossings.len())
+        match side.crossings {
+            Crossings::Bare(_) => {
+                self.for_each_pair(side, g, |index, b| moments.add(index, &stokes(b)))
+            }
+            Crossings::Coated(_) => self.for_each_coated_pair(side, g, |index, m| {
+                moments.add(index, &(Mueller::from_row_slice(m) * s_in))
+            }),
+        }
+        moments.mean_and_covariance(side.len())
     }
 
     /// The mean of `f(pair)` over the pairs of a geometry and its standard error: from the
@@ -455,6 +572,19 @@ impl RoughSubsurface {
     ) -> ([f64; K], [f64; K]) {
         let mut moments = Moments::<K>::new(self.replicates());
         self.for_each_pair(side, g, |index, b| moments.add(index, &f(b)));
-        moments.mean_and_stderr(side.crossings.len())
+        moments.mean_and_stderr(side.len())
+    }
+
+    /// [`RoughSubsurface::moments`] of a coated model, over the sixteen elements of each
+    /// pair.
+    fn coated_moments<const K: usize>(
+        &self,
+        side: &IncidentSide,
+        g: &Geometry,
+        f: impl Fn(&FullBlock) -> [f64; K],
+    ) -> ([f64; K], [f64; K]) {
+        let mut moments = Moments::<K>::new(self.replicates());
+        self.for_each_coated_pair(side, g, |index, b| moments.add(index, &f(b)));
+        moments.mean_and_stderr(side.len())
     }
 }
