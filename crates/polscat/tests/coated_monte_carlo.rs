@@ -168,3 +168,133 @@ fn films_on_a_rough_subsurface_need_a_binder_index_above_one_and_name_bad_keys()
     }
     assert!(parse_model(&text(1.0, ""), "bare.toml").is_ok());
 }
+
+/// A `radiative-transfer` model at 0.55 µm with the given extra keys.
+fn rt(keys: &str) -> Model {
+    model(&format!(
+        "wavelength = 0.55\n[[component]]\ntype = \"radiative-transfer\"\n{}\n",
+        keys.trim()
+    ))
+}
+
+/// `|a − b| ≤ k sqrt(σa² + σb²) + floor` for every element.
+fn assert_within(a: &Estimate, b: &Estimate, k: f64, floor: f64, what: &str) {
+    for r in 0..4 {
+        for c in 0..4 {
+            let d = (a.value[(r, c)] - b.value[(r, c)]).abs();
+            let se = a.stderr[(r, c)].hypot(b.stderr[(r, c)]);
+            assert!(
+                d <= k * se + floor,
+                "{what}: m{r}{c}: {} vs {} (difference {d:.3e}, combined error {se:.3e})",
+                a.value[(r, c)],
+                b.value[(r, c)],
+            );
+        }
+    }
+}
+
+#[test]
+fn white_furnace_beneath_a_lossless_coated_surface_returns_all_light_the_coating_does_not_reflect()
+{
+    // ω = 1, τ = ∞, smooth: every ray that enters eventually leaves, through the films.
+    use polscat::integrate::{hemispherical, Options};
+    use polscat::polar::{Coating, Complex, Film};
+    use polscat::Stokes;
+    let m = rt(&format!(
+        "n = 1.5\ng = 0.3\nalbedo = 1.0\nsamples = 1024\nfilms = [{{ n = 2.1, thickness = 0.08 }}, {{ n = 1.38, thickness = 0.25 }}]"
+    ));
+    let films = [
+        Film {
+            n: Complex::new(2.1, 0.0),
+            thickness: 0.08,
+        },
+        Film {
+            n: Complex::new(1.38, 0.0),
+            thickness: 0.25,
+        },
+    ];
+    let coating = Coating::new(Complex::new(1.5, 0.0), &films, 0.55).unwrap();
+    let options = Options {
+        rel_tol: 2e-4,
+        abs_tol: 1e-6,
+        max_panels: 60,
+    };
+    let mut film_effect = 0.0f64;
+    for theta in [0.0f64, 30.0, 60.0, 80.0] {
+        let t = theta.to_radians();
+        let h = hemispherical(&m, t, &Stokes::new(1.0, 0.0, 0.0, 0.0), &options).unwrap();
+        let f = coating.from_air_exact(t.cos());
+        let expect = 1.0 - 0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr());
+        let bare = polscat::polar::fresnel_coefficients(t.cos(), Complex::new(1.5, 0.0));
+        let bare = 1.0 - 0.5 * (bare.r_s.norm_sqr() + bare.r_p.norm_sqr());
+        film_effect = film_effect.max((expect - bare).abs());
+        assert!(
+            (h.stokes[0] - expect).abs() <= 1e-3,
+            "θi = {theta}°: {} vs 1 − R = {expect} (error estimate {})",
+            h.stokes[0],
+            h.error
+        );
+    }
+    // The check has teeth: the films change what enters by more than the tolerance.
+    assert!(film_effect > 0.01, "{film_effect}");
+}
+
+#[test]
+fn first_order_beneath_a_coated_smooth_surface_is_coated_single_scattering() {
+    // Order 1 under a flat surface has no randomness left (the flight depth is integrated
+    // in closed form): it equals THEORY.md Sec. 4 with the coated amplitudes.
+    for phase in ["rayleigh-hg", "hg"] {
+        let mc = rt(&format!(
+            "n = 1.5\ng = 0.3\nphase = \"{phase}\"\nalbedo = 0.8\nmax_order = 1\nsamples = 64\n{TWO_FILMS}"
+        ));
+        let exact = model(&format!(
+            "wavelength = 0.55\n[[component]]\ntype = \"single-scatter\"\nn = 1.5\ng = 0.3\nphase = \"{phase}\"\nalbedo = 0.8\n{TWO_FILMS}\n"
+        ));
+        for g in geometries() {
+            let (a, b) = (mc.estimate(&g).value, exact.mueller(&g));
+            assert!(
+                largest_difference(&a, &b) <= 1e-10 * b.abs().max(),
+                "{phase} {g:?}\n{a}\n{b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn first_order_beneath_a_coated_rough_surface_is_the_single_term_of_coated_rough_subsurface() {
+    let slopes = "slopes = { distribution = \"gaussian\", rms = 0.3 }";
+    let mc = rt(&format!(
+        "n = 1.5\n{slopes}\ng = 0.3\nalbedo = 0.9\nmax_order = 1\nsamples = 8192\n{TWO_FILMS}"
+    ));
+    let single = model(&format!(
+        "wavelength = 0.55\n[[component]]\ntype = \"rough-subsurface\"\nn = 1.5\n{slopes}\ng = 0.3\nalbedo = 0.9\nreflectance = 0.0\nsamples = 8192\nseed = 5\n{TWO_FILMS}\n"
+    ));
+    for (ti, ts, ps) in [
+        (60.0, 30.0, 0.0),
+        (60.0, 60.0, 180.0),
+        (30.0, 45.0, 70.0),
+        (70.0, 10.0, -100.0),
+    ] {
+        let g = Geometry::from_degrees(ti, ts, ps).unwrap();
+        let (a, b) = (mc.estimate(&g), single.estimate(&g));
+        assert_within(&a, &b, 4.5, 1e-12, &format!("{g:?}"));
+        let m00 = b.value[(0, 0)];
+        assert!((a.value[(0, 0)] - m00).abs() < 0.03 * m00);
+    }
+}
+
+#[test]
+fn films_on_radiative_transfer_need_a_binder_index_above_one_and_name_bad_keys() {
+    for (n, films, key) in [
+        (1.0, "films = [{ n = 1.38, thickness = 0.1 }]", "n"),
+        (1.5, "films = [{ n = 1.38 }]", "films[0].thickness"),
+    ] {
+        let text =
+            format!("[[component]]\ntype = \"radiative-transfer\"\nn = {n}\ng = 0.3\n{films}\n");
+        let e = parse_model(&text, "bad.toml").unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("key '{key}'")) && e.contains("bad.toml"),
+            "{films}: {e}"
+        );
+    }
+}

@@ -103,6 +103,39 @@ impl Interface {
         }
     }
 
+    /// The transmission amplitudes `(a_s, a_p)` of a crossing between air (local cosine
+    /// `cos ι`) and a real binder (local cosine `cos ι_t`): the amplitudes from the air
+    /// scaled by `sqrt(n cos ι_t / cos ι)`, so that the Mueller matrix of the crossing is its
+    /// power transmittance (THEORY.md Sec. 1, "Energy"); 0 at grazing incidence
+    /// (`cos ι = 0`), which transmits nothing. The interface is reciprocal, bare or coated,
+    /// so the binder-side amplitudes scaled by `sqrt(cos ι / (n cos ι_t))` are the same
+    /// complex numbers: they serve the way out of the binder too (THEORY.md Sec. 9 step 3).
+    /// For a bare binder they are [`RealInterface::power_transmission`].
+    #[inline]
+    pub fn power_transmission(&self, cos_air: f64, cos_binder: f64) -> (Complex, Complex) {
+        if cos_air <= 0.0 {
+            return (Complex::new(0.0, 0.0), Complex::new(0.0, 0.0));
+        }
+        let f = self.amplitudes(Side::Air, cos_air);
+        let scale = (self.index().re * cos_binder / cos_air).sqrt();
+        (f.t_s * scale, f.t_p * scale)
+    }
+
+    /// The power transmittances `(T_s, T_p)` of light inside a real binder of index `n`
+    /// meeting the interface at local cosine `cos ι` (in the binder) and leaving into the
+    /// air: `|a_s|²`, `|a_p|²` of [`Interface::power_transmission`]; 0 beyond the critical
+    /// angle (`n sin ι ≥ 1`). For an absorbing coating they are less than `1 − |r|²`.
+    #[inline]
+    pub fn internal_transmittance(&self, cos_binder: f64) -> (f64, f64) {
+        let n = self.index().re;
+        let sin2_air = n * n * (1.0 - cos_binder * cos_binder).max(0.0);
+        if sin2_air >= 1.0 {
+            return (0.0, 0.0);
+        }
+        let (a_s, a_p) = self.power_transmission((1.0 - sin2_air).sqrt(), cos_binder);
+        (a_s.norm_sqr(), a_p.norm_sqr())
+    }
+
     /// The interface as a non-absorbing bare one with real amplitudes, when it is one
     /// (`k = 0`).
     #[inline]
@@ -281,6 +314,58 @@ mod tests {
         let (a_s, _) = glass.power_transmission(cos_i, cos_t);
         let back = out.t_s.norm_sqr() * cos_i / (1.5 * cos_t);
         assert!((a_s * a_s - back).abs() < 1e-14);
+    }
+
+    fn coated() -> Interface {
+        use crate::polar::{Coating, Film};
+        let films = [
+            Film {
+                n: Complex::new(2.1, 0.02),
+                thickness: 0.08,
+            },
+            Film {
+                n: Complex::new(1.38, 0.0),
+                thickness: 0.31,
+            },
+        ];
+        Interface::coated(Coating::new(Complex::new(1.5, 0.0), &films, 0.55).unwrap())
+    }
+
+    #[test]
+    fn a_coated_interface_transmits_the_same_amplitudes_in_both_directions() {
+        // Reciprocity: t(air → binder) sqrt(n cos ι_t / cos ι) equals
+        // t(binder → air) sqrt(cos ι / (n cos ι_t)), phases included.
+        let n = 1.5;
+        for surface in [coated(), Interface::bare(n, 0.0)] {
+            for cos_air in [1.0, 0.9, 0.6, 0.3, 0.05, 1e-4] {
+                let f_in = surface.amplitudes(Side::Air, cos_air);
+                let cos_b = f_in.cos_iota_t.re;
+                let f_out = surface.amplitudes(Side::Binder, cos_b);
+                let (a_s, a_p) = surface.power_transmission(cos_air, cos_b);
+                let back = (cos_air / (n * cos_b)).sqrt();
+                assert!((a_s - f_out.t_s * back).norm() < 1e-11, "s at {cos_air}");
+                assert!((a_p - f_out.t_p * back).norm() < 1e-11, "p at {cos_air}");
+                // From the binder side the air cosine is recomputed from cos ι_t, with
+                // cancellation at grazing exit.
+                let (t_s, t_p) = surface.internal_transmittance(cos_b);
+                assert!(
+                    (t_s - a_s.norm_sqr()).abs() < 1e-10 && (t_p - a_p.norm_sqr()).abs() < 1e-10
+                );
+                // Reflected, transmitted and absorbed add up to what arrived; a bare
+                // binder and the lossless film absorb nothing, the lossy film something.
+                let absorbed_s = 1.0 - f_out.r_s.norm_sqr() - t_s;
+                assert!(absorbed_s > -1e-10, "{absorbed_s}");
+                if surface.as_real().is_some() {
+                    assert!(absorbed_s.abs() < 1e-10, "{absorbed_s}");
+                    let real = RealInterface::new(n).power_transmission(cos_air, cos_b);
+                    assert!((a_s.re - real.0).abs() < 1e-14 && (a_p.re - real.1).abs() < 1e-14);
+                } else if cos_air > 0.01 {
+                    assert!(absorbed_s > 1e-4, "{absorbed_s}");
+                }
+            }
+            // Past the critical angle nothing leaves.
+            assert_eq!(surface.internal_transmittance(0.5), (0.0, 0.0));
+        }
     }
 
     #[test]

@@ -81,9 +81,11 @@ pub fn flight_escape(z0: f64, kz: f64, c2: f64, tau: f64) -> (f64, f64) {
 }
 
 /// The quadrature nodes of a flight's direct escape for binder index `n` under a smooth
-/// (`slopes = None`) or rough surface, over a layer of optical thickness `tau`.
+/// (`slopes = None`) or rough surface, bare or `coated`, over a layer of optical thickness
+/// `tau`.
 pub(super) fn escape_table(
     n: f64,
+    coated: Option<&Interface>,
     slopes: Option<SlopeDistribution>,
     tau: f64,
     phase: &PhaseFunction,
@@ -104,13 +106,17 @@ pub(super) fn escape_table(
             }
             _ => (u, 0.5 * wi),
         };
-        let tau_row = match slopes {
-            None => {
+        let tau_row = match (slopes, coated) {
+            (None, None) => {
                 let f = fresnel_coefficients(c, Complex::new(1.0 / n, 0.0));
                 let (rs, rp) = (f.r_s.norm_sqr(), f.r_p.norm_sqr());
                 [1.0 - 0.5 * (rs + rp), -0.5 * (rs - rp)]
             }
-            Some(s) => rough_transmittance(n, s, c),
+            (None, Some(coated)) => {
+                let (t_s, t_p) = coated.internal_transmittance(c);
+                [0.5 * (t_s + t_p), 0.5 * (t_s - t_p)]
+            }
+            (Some(s), _) => rough_transmittance(n, coated, s, c),
         };
         let sin = (1.0 - c * c).max(0.0).sqrt();
         let ring = (0..azimuths)
@@ -154,7 +160,12 @@ pub(super) fn quadrature_scale(phase: &PhaseFunction) -> f64 {
 /// light of direction cosine `c` (in its s/p basis), averaged over the facets that light
 /// meets (projected-area density, as the traced paths draw them), by quadrature in polar
 /// coordinates of the tilt: Gauss–Legendre in the slope, the trapezoidal rule in its azimuth.
-pub(super) fn rough_transmittance(n: f64, slopes: SlopeDistribution, c: f64) -> [f64; 2] {
+pub(super) fn rough_transmittance(
+    n: f64,
+    coated: Option<&Interface>,
+    slopes: SlopeDistribution,
+    c: f64,
+) -> [f64; 2] {
     let sin = (1.0 - c * c).max(0.0).sqrt();
     let k = Vec3::new(sin, 0.0, c);
     let b = SpBasis::of(&k);
@@ -183,8 +194,18 @@ pub(super) fn rough_transmittance(n: f64, slopes: SlopeDistribution, c: f64) -> 
             }
             let normal = normal_of_tilt(tilt);
             let cos_i = k.dot(&normal).clamp(0.0, 1.0);
-            let f = fresnel_coefficients(cos_i, Complex::new(1.0 / n, 0.0));
-            let (rs, rp) = (f.r_s.norm_sqr(), f.r_p.norm_sqr());
+            // `rs`, `rp` are what the local s and p do not transmit: their reflectances
+            // (bare), or 1 − T from the coated transmission amplitudes (a film may absorb).
+            let (rs, rp) = match coated {
+                None => {
+                    let f = fresnel_coefficients(cos_i, Complex::new(1.0 / n, 0.0));
+                    (f.r_s.norm_sqr(), f.r_p.norm_sqr())
+                }
+                Some(coated) => {
+                    let (t_s, t_p) = coated.internal_transmittance(cos_i);
+                    (1.0 - t_s, 1.0 - t_p)
+                }
+            };
             // The facet's s direction against the ray's: the Q of the global basis is
             // Q cos 2ψ + U sin 2ψ in the local one.
             let cross = k.cross(&normal);

@@ -62,18 +62,18 @@
 //! * In the plane of incidence each estimate is averaged with its mirror image, which
 //!   cancels the eight elements coupling `(I, Q)` with `(U, V)` (zero by symmetry).
 
-use super::facet::facet_projections;
+use super::facet::{facet_jones, facet_projections};
 use super::rough_subsurface::{crossing_jones, REPLICATES};
 use super::{Component, Estimate, Mechanism};
 use crate::config::spec::range::UNIT;
-use crate::config::spec::shared::{ALBEDO, G, N, PHASE, SEED, WEIGHT};
+use crate::config::spec::shared::{ALBEDO, FILMS, G, N, PHASE, SEED, WEIGHT};
 use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params, Range};
 use crate::geometry::{Geometry, Mode};
 use crate::phase::PhaseFunction;
 use crate::polar::fresnel::legendre_nodes;
 use crate::polar::{
     fresnel_coefficients, internal_diffuse_reflectance, mueller_of_jones, mueller_of_real_jones,
-    Complex, Jones, Mueller, RealInterface, SpBasis, Stokes, Vec3,
+    Coating, Complex, Film, Interface, Jones, Mueller, RealInterface, Side, SpBasis, Stokes, Vec3,
 };
 use crate::sampling::{owen_uniform, sobol_bits, stream};
 use crate::slope::{normal_of_tilt, SlopeDistribution, SmoothVisibleSlopes, VisibleSlopes};
@@ -116,6 +116,10 @@ pub const ROULETTE_WEIGHT: f64 = 0.02;
 #[derive(Clone, Debug, PartialEq)]
 pub struct RadiativeTransfer {
     n: f64,
+    /// The surface coated with thin films, whose complex amplitudes replace the bare ones
+    /// at the entrance, the exits and every internal reflection (THEORY.md Sec. 14); `None`
+    /// without films.
+    coated: Option<Interface>,
     slopes: Option<SlopeDistribution>,
     phase: PhaseFunction,
     albedo: f64,
@@ -212,6 +216,7 @@ impl Mechanism for RadiativeTransfer {
             ParamSpec::new("max_order", "highest scattering order kept, or \"all\" (the default)", "", ParamKind::Integer(ORDER), Default::Name("all")),
             ParamSpec::new("samples", "light paths per angle of incidence, shared by every scattered direction", "", ParamKind::Integer(PATH_COUNT), Default::Number(4096.0)),
             SEED,
+            FILMS,
             WEIGHT,
         ],
         build: |p| Ok(Component::RadiativeTransfer(RadiativeTransfer::from_params(p)?)),
@@ -257,7 +262,8 @@ impl Mechanism for RadiativeTransfer {
             max_order,
             samples: p.number("samples")? as usize,
             seed: p.number("seed")? as u64,
-        })
+        })?
+        .with_films(&p.films()?, p.wavelength())
     }
 
     #[inline]
@@ -319,6 +325,7 @@ impl RadiativeTransfer {
         spec.check("seed", seed as f64)?;
         Ok(RadiativeTransfer {
             n,
+            coated: None,
             slopes,
             phase,
             albedo,
@@ -331,14 +338,91 @@ impl RadiativeTransfer {
             polarized_orders: POLARIZED_ORDERS,
             traced_orders: TRACED_ORDERS,
             internal_reflectance: internal_diffuse_reflectance(n),
-            escape: Arc::new(escape_table(n, slopes, thickness, &phase)),
+            escape: Arc::new(escape_table(n, None, slopes, thickness, &phase)),
             cache: PathCache::default(),
+        })
+    }
+
+    /// The same model beneath the surface coated with `films` (listed as grown on the
+    /// binder) at vacuum wavelength `wavelength` (µm), THEORY.md Sec. 14: the films follow
+    /// every facet, so the entrance, the exits and the internal reflections (binder → air
+    /// amplitudes from the binder side, complex and retarding) take the coated amplitudes,
+    /// and the diffuse tail the coated internal reflectance. Without films, the model itself.
+    ///
+    /// # Errors
+    /// [`ParamError`] naming `films` for a non-physical film or wavelength, or `n` when
+    /// the binder index is not above 1 (the coated internal reflectance needs a critical
+    /// angle).
+    pub fn with_films(self, films: &[Film], wavelength: f64) -> Result<Self, ParamError> {
+        if films.is_empty() {
+            return Ok(self);
+        }
+        let n = self.n;
+        if n <= 1.0 {
+            return Err(ParamError {
+                key: "n".into(),
+                message: format!(
+                    "value {n} must exceed 1 beneath films (the internal reflectance of a coated binder is integrated up to its critical angle)"
+                ),
+            });
+        }
+        let coating =
+            Coating::new(Complex::new(n, 0.0), films, wavelength).map_err(|e| ParamError {
+                key: "films".into(),
+                message: e.to_string(),
+            })?;
+        let coated = Interface::coated(coating);
+        Ok(RadiativeTransfer {
+            internal_reflectance: coated.internal_diffuse_reflectance(),
+            escape: Arc::new(escape_table(
+                n,
+                Some(&coated),
+                self.slopes,
+                self.thickness,
+                &self.phase,
+            )),
+            coated: Some(coated),
+            cache: PathCache::default(),
+            ..self
         })
     }
 
     /// The binder index.
     pub fn index(&self) -> f64 {
         self.n
+    }
+
+    /// The surface coated with films, if it is.
+    pub fn coated(&self) -> Option<&Interface> {
+        self.coated.as_ref()
+    }
+
+    /// The Mueller transmittance of a crossing of the surface between the global s/p bases
+    /// of `k1` (basis `b1`) and `k2` (`b2`), in the direction light travels, through the
+    /// facet `normal` met at local cosines `cos_air` and `cos_binder` (THEORY.md Sec. 9
+    /// steps 2–3): real amplitudes for the bare surface, the coated complex ones with films.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(super) fn crossing(
+        &self,
+        k1: &Vec3,
+        b1: &SpBasis,
+        k2: &Vec3,
+        b2: &SpBasis,
+        normal: &Vec3,
+        cos_air: f64,
+        cos_binder: f64,
+    ) -> Mueller {
+        match &self.coated {
+            None => {
+                let (a_s, a_p) = RealInterface::new(self.n).power_transmission(cos_air, cos_binder);
+                mueller_of_real_jones(&crossing_jones(k1, b1, k2, b2, normal, a_s, a_p))
+            }
+            Some(coated) => {
+                let (a_s, a_p) = coated.power_transmission(cos_air, cos_binder);
+                mueller_of_jones(&facet_jones(k1, b1, k2, b2, normal, a_s, a_p))
+            }
+        }
     }
 
     /// Paths per angle of incidence.
@@ -390,10 +474,16 @@ impl RadiativeTransfer {
         REPLICATES.min(self.samples)
     }
 
-    /// Whether the light left after the traced orders certainly escapes (a lossless medium),
-    /// so that the tail is emitted rather than dropped.
+    /// Whether the light left after the traced orders certainly escapes (a lossless medium
+    /// beneath a surface whose films absorb nothing), so that the tail is emitted rather
+    /// than dropped.
     fn lossless(&self) -> bool {
-        self.albedo == 1.0 && (self.thickness.is_infinite() || self.substrate == 1.0)
+        self.albedo == 1.0
+            && (self.thickness.is_infinite() || self.substrate == 1.0)
+            && self.coated.as_ref().map_or(true, |c| match c {
+                Interface::Coated(coating) => coating.is_lossless(),
+                Interface::Bare { k, .. } => *k == 0.0,
+            })
     }
 
     fn uses_qmc(&self) -> bool {

@@ -79,8 +79,8 @@ impl RadiativeTransfer {
         }
         let k = -back.normalize();
         let basis = SpBasis::of(&k);
-        let (a_s, a_p) = surface.power_transmission(cos_a, cos_b);
-        let t = mueller_of_real_jones(&crossing_jones(&k, &basis, k_s, b_s, normal, a_s, a_p));
+        // Binder → air: the same amplitudes as the way in (reciprocity).
+        let t = self.crossing(&k, &basis, k_s, b_s, normal, cos_a, cos_b);
         Some(Exit {
             k,
             basis,

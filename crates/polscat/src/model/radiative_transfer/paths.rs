@@ -154,7 +154,10 @@ impl RadiativeTransfer {
     /// Reflects the upward internal ray `k` at the interface (a facet drawn from the projected
     /// area it sees): the reflected direction, its basis, and the Mueller matrix of the
     /// internal reflection between the global bases (`None` when only `m00` is needed, which
-    /// is returned beside it).
+    /// is returned beside it). Through a coated surface also the first row of the Mueller
+    /// transmittance into the air in the global basis of `k` (with `polarized`): what leaves
+    /// is then not all that is not reflected, since a film may absorb.
+    #[allow(clippy::type_complexity)]
     #[inline]
     pub(super) fn reflect(
         &self,
@@ -162,7 +165,7 @@ impl RadiativeTransfer {
         basis: &SpBasis,
         polarized: bool,
         rng: &mut Pcg64,
-    ) -> (Vec3, SpBasis, Option<Mueller>, f64) {
+    ) -> (Vec3, SpBasis, Option<Mueller>, f64, Option<[f64; 4]>) {
         let normal = match self.slopes {
             None => Vec3::z(),
             Some(s) => normal_of_tilt(VisibleSlopes::exiting(s, k).sample(|| rng.gen::<f64>())),
@@ -171,12 +174,23 @@ impl RadiativeTransfer {
         let k_r = (k - normal * (2.0 * cos_i)).normalize();
         let b_r = SpBasis::of(&k_r);
         // Binder → air: relative index 1/n; beyond the critical angle |r| = 1 with a phase.
-        let f = fresnel_coefficients(cos_i, Complex::new(1.0 / self.n, 0.0));
+        let f = match &self.coated {
+            None => fresnel_coefficients(cos_i, Complex::new(1.0 / self.n, 0.0)),
+            Some(coated) => coated.amplitudes(Side::Binder, cos_i),
+        };
         let r00 = 0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr());
         if !polarized {
-            return (k_r, b_r, None, r00);
+            return (k_r, b_r, None, r00, None);
         }
         let (a, b) = facet_projections(k, basis, &k_r, &b_r, &normal);
+        // The first row of M(J) depends on J only through J†J, which for the crossing is
+        // T_s P_s + T_p P_p (P the projectors on the local s and p of k): the real Jones
+        // matrix sqrt(T_s) A + sqrt(T_p) B has it.
+        let transmitted = self.coated.as_ref().map(|coated| {
+            let (t_s, t_p) = coated.internal_transmittance(cos_i);
+            let m = mueller_of_real_jones(&(a * t_s.sqrt() + b * t_p.sqrt()));
+            [m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(0, 3)]]
+        });
         let m = if f.r_s.im == 0.0 && f.r_p.im == 0.0 {
             mueller_of_real_jones(&(a * f.r_s.re + b * f.r_p.re))
         } else {
@@ -184,7 +198,7 @@ impl RadiativeTransfer {
                 a.map(|x| Complex::new(x, 0.0)) * f.r_s + b.map(|x| Complex::new(x, 0.0)) * f.r_p;
             mueller_of_jones(&j)
         };
-        (k_r, b_r, Some(m), r00)
+        (k_r, b_r, Some(m), r00, transmitted)
     }
 
     /// A direction scattered from `k` (basis `basis`) with `cos θ` drawn from the phase
@@ -266,8 +280,7 @@ impl RadiativeTransfer {
         }
         let mut k = k_t.normalize();
         let mut basis = SpBasis::of(&k);
-        let (a_s, a_p) = surface.power_transmission(cos_i, cos_t);
-        let t1 = mueller_of_real_jones(&crossing_jones(k_i, b_i, &k, &basis, &normal, a_s, a_p));
+        let t1 = self.crossing(k_i, b_i, &k, &basis, &normal, cos_i, cos_t);
         // The path matrix of the light travelling now, until the first vertex of order
         // above `polarized_orders` depolarizes it; from then on the light arriving at a
         // vertex has the intensity `s` (times the path's row) and the light leaving one the
@@ -323,7 +336,7 @@ impl RadiativeTransfer {
                     if bounces == 64 {
                         return out;
                     }
-                    let (k_r, b_r, mr, _) = self.reflect(&k, &basis, true, &mut rng);
+                    let (k_r, b_r, mr, _, through) = self.reflect(&k, &basis, true, &mut rng);
                     let mr = mr.expect("asked for the full matrix");
                     let transmitted;
                     if let Some((k0, b0, cos_t)) = scattered.take() {
@@ -332,11 +345,17 @@ impl RadiativeTransfer {
                     }
                     if depolarized {
                         let after = mr * leaving;
-                        transmitted = leaving[0] - after[0];
+                        transmitted = match through {
+                            None => leaving[0] - after[0],
+                            Some(t) => (0..4).map(|j| t[j] * leaving[j]).sum(),
+                        };
                         leaving = after;
                     } else {
                         let after = mr * w;
-                        transmitted = w[(0, 0)] - after[(0, 0)];
+                        transmitted = match through {
+                            None => w[(0, 0)] - after[(0, 0)],
+                            Some(t) => (0..4).map(|j| t[j] * w[(j, 0)]).sum(),
+                        };
                         w = after;
                     }
                     if let Some(p) = pending.take() {

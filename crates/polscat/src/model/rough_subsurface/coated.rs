@@ -8,7 +8,7 @@ use super::crossing::Crossed;
 use super::RoughSubsurface;
 use crate::model::facet::facet_jones;
 use crate::phase::{PhaseKind, RAYLEIGH_NORM};
-use crate::polar::{mueller_of_jones, Complex, Interface, Jones, RealInterface, Side, SpBasis};
+use crate::polar::{mueller_of_jones, Complex, Interface, Jones, RealInterface, SpBasis};
 use crate::polar::{RealJones, Vec3};
 use crate::slope::normal_of_tilt;
 
@@ -44,29 +44,6 @@ impl Crossed for CoatedCrossing {
     fn weight(&self) -> f64 {
         self.weight
     }
-}
-
-/// The coated transmission amplitudes from the air at `cos ι` (`cos ι_t` in the binder),
-/// scaled by `sqrt(n cos ι_t / cos ι)` so that the Mueller matrix of the crossing is its
-/// power transmittance; `None` at exactly grazing incidence, which transmits nothing.
-///
-/// They serve the way out of the binder too: the coated stack is reciprocal, so the
-/// binder-side amplitudes scaled by `sqrt(cos ι / (n cos ι_t))` are the same complex
-/// numbers (THEORY.md Sec. 9 step 3; checked in the tests below), and the air side's are
-/// tabulated against `cos ι` ([`crate::polar::Coating::from_air`]).
-#[inline]
-fn power_amplitudes(
-    coated: &Interface,
-    n: f64,
-    cos_air: f64,
-    cos_binder: f64,
-) -> Option<(Complex, Complex)> {
-    if cos_air <= 0.0 {
-        return None;
-    }
-    let f = coated.amplitudes(Side::Air, cos_air);
-    let scale = (n * cos_binder / cos_air).sqrt();
-    Some((f.t_s * scale, f.t_p * scale))
 }
 
 impl CoatedCrossing {
@@ -118,7 +95,7 @@ impl CoatedCrossing {
         if k_t.z >= 0.0 {
             return None;
         }
-        let (a_s, a_p) = power_amplitudes(coated, refraction.n(), cos_i, cos_t)?;
+        let (a_s, a_p) = coated.power_transmission(cos_i, cos_t);
         let b_t = SpBasis::of(&k_t);
         let jones = facet_jones(k_i, b_i, &k_t, &b_t, &normal, a_s, a_p);
         Some(Self::from_jones(k_t, b_t, jones, -k_t.z, weight, true))
@@ -146,7 +123,8 @@ impl CoatedCrossing {
         if back.z >= 0.0 {
             return None;
         }
-        let (a_s, a_p) = power_amplitudes(coated, refraction.n(), cos_a, cos_b)?;
+        // Binder → air: the same amplitudes as the way in (reciprocity).
+        let (a_s, a_p) = coated.power_transmission(cos_a, cos_b);
         let k_in = -back;
         let b_in = SpBasis::of(&k_in);
         let jones = facet_jones(&k_in, &b_in, k_s, b_s, &normal, a_s, a_p);
@@ -210,44 +188,5 @@ impl RoughSubsurface {
             }
         }
         block
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::polar::{Coating, Film};
-
-    fn coating() -> Interface {
-        let films = [
-            Film {
-                n: Complex::new(2.1, 0.02),
-                thickness: 0.08,
-            },
-            Film {
-                n: Complex::new(1.38, 0.0),
-                thickness: 0.31,
-            },
-        ];
-        Interface::coated(Coating::new(Complex::new(1.5, 0.0), &films, 0.55).unwrap())
-    }
-
-    #[test]
-    fn a_coated_facet_transmits_the_same_amplitudes_in_both_directions() {
-        // Reciprocity: t(air → binder) sqrt(n cos ι_t / cos ι) equals
-        // t(binder → air) sqrt(cos ι / (n cos ι_t)), phases included.
-        let surface = coating();
-        let n = 1.5;
-        for cos_air in [1.0, 0.9, 0.6, 0.3, 0.05, 1e-4] {
-            let f_in = surface.amplitudes(Side::Air, cos_air);
-            let cos_b = f_in.cos_iota_t.re;
-            let f_out = surface.amplitudes(Side::Binder, cos_b);
-            let (a_s, a_p) = power_amplitudes(&surface, n, cos_air, cos_b).unwrap();
-            let back = (cos_air / (n * cos_b)).sqrt();
-            assert!((a_s - f_out.t_s * back).norm() < 1e-11, "s at {cos_air}");
-            assert!((a_p - f_out.t_p * back).norm() < 1e-11, "p at {cos_air}");
-            // Lossy films: something is absorbed, never created.
-            assert!(a_s.norm_sqr() < 1.0 && a_p.norm_sqr() < 1.0);
-        }
     }
 }
