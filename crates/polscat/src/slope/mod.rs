@@ -4,9 +4,11 @@
 //! slope density `P(ζ)` per unit `dζ_x dζ_y`, normalized to 1 over the slope plane, with
 //! mean-square slope `⟨ζ²⟩ = s²` (`s` = `rms`).
 
+mod drawer;
 mod shadowing;
 mod visible;
 
+pub(crate) use drawer::FacetDrawer;
 pub use shadowing::{smith_lambda, smith_shadow, torrance_sparrow, Shadowing};
 pub use visible::{normal_of_tilt, Proposal, SmoothVisibleSlopes, VisibleSlopes};
 

@@ -75,8 +75,8 @@ use crate::polar::{
     fresnel_coefficients, internal_diffuse_reflectance, mueller_of_jones, mueller_of_real_jones,
     Coating, Complex, Film, Interface, Jones, Mueller, RealInterface, Side, SpBasis, Stokes, Vec3,
 };
-use crate::sampling::{owen_uniform, sobol_bits, stream};
-use crate::slope::{normal_of_tilt, SlopeDistribution, SmoothVisibleSlopes, VisibleSlopes};
+use crate::sampling::stream;
+use crate::slope::{normal_of_tilt, FacetDrawer, SlopeDistribution, VisibleSlopes};
 use nalgebra::{Matrix4, Vector4};
 use rand::Rng;
 use rand_pcg::Pcg64;
@@ -92,7 +92,7 @@ mod tests;
 
 pub use escape::flight_escape;
 use escape::{escape_table, EscapeTable};
-use next_event::{Facets, Scramble};
+use next_event::Facets;
 pub use paths::Paths;
 
 /// The largest number of paths per angle of incidence a model may ask for (the flights of
@@ -502,14 +502,18 @@ impl RadiativeTransfer {
             VisibleSlopes::incident(slopes, k)
         };
         if !self.uses_qmc() {
-            return Facets::Independent(visible);
+            return Facets::Rough(FacetDrawer::independent(visible));
         }
         let mut words = key.to_vec();
         words.push(0x50b0_1000 + exit as u64);
-        Facets::Sobol(
-            Box::new(SmoothVisibleSlopes::new(visible)),
-            Scramble::new(&words, if exit { 2 } else { 0 }),
-        )
+        let points = self.samples.div_ceil(REPLICATES);
+        Facets::Rough(FacetDrawer::sobol(
+            visible,
+            if exit { 2 } else { 0 },
+            REPLICATES,
+            points,
+            &mut stream(&words),
+        ))
     }
 
     /// The paths of angle of incidence `theta_i` (radians): traced, or taken from the

@@ -4,41 +4,12 @@
 use super::paths::PathRecord;
 use super::*;
 
-/// The per-replicate randomization of one side's Sobol points (dimensions `dim`, `dim + 1`).
-pub(super) struct Scramble {
-    pub(super) dim: usize,
-    pub(super) seeds: Vec<[u32; 2]>,
-}
-
-impl Scramble {
-    pub(super) fn new(key: &[u64], dim: usize) -> Self {
-        let mut rng = stream(key);
-        Scramble {
-            dim,
-            seeds: (0..REPLICATES).map(|_| [rng.gen(), rng.gen()]).collect(),
-        }
-    }
-
-    /// The uniforms of path `index`: point `index / R` under replicate `index mod R`'s scramble.
-    #[inline]
-    pub(super) fn point(&self, index: usize) -> [f64; 2] {
-        let (rep, q) = (index % REPLICATES, (index / REPLICATES) as u32);
-        let s = self.seeds[rep];
-        [
-            owen_uniform(sobol_bits(q, self.dim).reverse_bits(), s[0]),
-            owen_uniform(sobol_bits(q, self.dim + 1).reverse_bits(), s[1]),
-        ]
-    }
-}
-
 /// How the facets of one side are drawn.
 pub(super) enum Facets {
     /// The flat surface.
     Smooth,
-    /// Exactly, by rejection, from the side's stream.
-    Independent(VisibleSlopes),
-    /// Quasi-random points through the smooth weighted map.
-    Sobol(Box<SmoothVisibleSlopes>, Scramble),
+    /// Facets of the rough surface, exactly or from quasi-random points.
+    Rough(FacetDrawer),
 }
 
 impl Facets {
@@ -47,9 +18,8 @@ impl Facets {
     pub(super) fn draw(&self, index: usize, rng: &mut Pcg64) -> (Vec3, f64) {
         match self {
             Facets::Smooth => (Vec3::z(), 1.0),
-            Facets::Independent(v) => (normal_of_tilt(v.sample(|| rng.gen::<f64>())), 1.0),
-            Facets::Sobol(smooth, scramble) => {
-                let (tilt, w) = smooth.sample(scramble.point(index));
+            Facets::Rough(drawer) => {
+                let (tilt, w) = drawer.draw(index, rng);
                 (normal_of_tilt(tilt), w)
             }
         }

@@ -426,7 +426,7 @@ impl RoughSubsurface {
         let mut rng = StreamKey::incidence(self.seed, INCIDENT_FACETS, theta_i).stream();
         let key = StreamKey::incidence(self.seed, INCIDENT_POINTS, theta_i);
         let drawer = self.drawer(&visible, &key, 0);
-        let tilts = (0..self.samples).map(|index| self.draw(&visible, &drawer, index, &mut rng));
+        let tilts = (0..self.samples).map(|index| drawer.draw(index, &mut rng));
         let crossings = match &self.coated {
             None => Crossings::Bare(
                 tilts

@@ -1,6 +1,7 @@
 //! How the facet pairs of one geometry are drawn and visited: independent pairs by
-//! rejection, or scrambled Sobol points through the smooth weighted facet map, each exit
-//! facet shared by [`FANOUT`] (or [`FANOUT_HG`]) consecutive pairs of a replicate.
+//! rejection, or scrambled Sobol points through the smooth weighted facet map (both by
+//! [`FacetDrawer`], which radiative-transfer shares), each exit facet shared by [`FANOUT`]
+//! (or [`FANOUT_HG`]) consecutive pairs of a replicate.
 
 use super::coated::{CoatedCrossing, FullBlock, MIRROR_ODD};
 use super::crossing::{Block, Crossed, Crossing};
@@ -11,26 +12,12 @@ use super::{
 use crate::geometry::{Geometry, Mode};
 use crate::phase::PhaseKind;
 use crate::polar::{SpBasis, Vec3};
-use crate::sampling::{owen_uniform, sobol_bits, StreamKey};
-use crate::slope::{SmoothVisibleSlopes, VisibleSlopes};
-use rand::Rng;
-use rand_pcg::Pcg64;
+use crate::sampling::StreamKey;
+use crate::slope::{FacetDrawer, VisibleSlopes};
 
 /// The elements of a [`Block`] that couple `(I, Q)` with `(U, V)` (`m02 m12 m20 m21`): those
 /// the mirror image `y → −y` of a pair reverses.
 const MIRROR_ODD_BLOCK: [usize; 4] = [2, 5, 6, 7];
-
-/// The randomization of one side's points (see [`RoughSubsurface::draw`]).
-pub(super) enum Drawer {
-    Independent,
-    Sobol {
-        smooth: Box<SmoothVisibleSlopes>,
-        /// The replicates' Owen scrambles of the side's two dimensions.
-        seeds: Vec<[u32; 2]>,
-        /// The bit-reversed Sobol points of the side's two dimensions, by point index.
-        points: Vec<[u32; 2]>,
-    },
-}
 
 impl RoughSubsurface {
     /// Runs the pairs of one geometry of a bare model through `visit`, with the incident
@@ -112,7 +99,7 @@ impl RoughSubsurface {
             let (rep, q) = (index % REPLICATES, index / REPLICATES);
             if q % fanout == 0 {
                 let exit_index = (q / fanout) * REPLICATES + rep;
-                let (tilt, weight) = self.draw(&visible, &drawer, exit_index, &mut rng);
+                let (tilt, weight) = drawer.draw(exit_index, &mut rng);
                 exits[rep] = leaving(tilt, weight, &k_s, &b_s);
             }
             if let (Some(inc), Some(out)) = (inc, &exits[rep]) {
@@ -147,53 +134,22 @@ impl RoughSubsurface {
         }
     }
 
-    /// The per-replicate randomization of the quasi-random points of one side (`side` 0:
-    /// incident, 1: exit), from the side's key.
-    pub(super) fn drawer(&self, visible: &VisibleSlopes, key: &StreamKey, side: usize) -> Drawer {
-        if !self.uses_qmc() {
-            return Drawer::Independent;
-        }
-        let mut rng = key.derived(SCRAMBLES + side as u64).stream();
-        let dim0 = 2 * side;
-        // The exit side advances through its points `fanout` times slower.
-        let fanout = if side == 1 { self.fanout() } else { 1 };
-        Drawer::Sobol {
-            smooth: Box::new(SmoothVisibleSlopes::new(*visible)),
-            seeds: (0..REPLICATES).map(|_| [rng.gen(), rng.gen()]).collect(),
-            points: (0..self.samples.div_ceil(REPLICATES).div_ceil(fanout) as u32)
-                .map(|q| {
-                    [
-                        sobol_bits(q, dim0).reverse_bits(),
-                        sobol_bits(q, dim0 + 1).reverse_bits(),
-                    ]
-                })
-                .collect(),
-        }
-    }
-
-    /// The facet of pair `index` for the side of `drawer` and its importance weight.
-    /// Independent: exact rejection sampling from the side's stream. Sobol: point
-    /// `index / R` of the side's two dimensions under the replicate's Owen scrambles,
-    /// through the smooth weighted map.
-    #[inline]
-    pub(super) fn draw(
+    /// The facets of one side (`side` 0: incident, 1: exit), seen as `visible`: independent
+    /// pairs by rejection, or the side's two dimensions of the Sobol points under
+    /// per-replicate scrambles from the side's key.
+    pub(super) fn drawer(
         &self,
         visible: &VisibleSlopes,
-        drawer: &Drawer,
-        index: usize,
-        rng: &mut Pcg64,
-    ) -> ([f64; 2], f64) {
-        match drawer {
-            Drawer::Independent => (visible.sample(|| rng.gen::<f64>()), 1.0),
-            Drawer::Sobol {
-                smooth,
-                seeds,
-                points,
-            } => {
-                let (rep, q) = (index % REPLICATES, index / REPLICATES);
-                let (p, seed) = (points[q], seeds[rep]);
-                smooth.sample([owen_uniform(p[0], seed[0]), owen_uniform(p[1], seed[1])])
-            }
+        key: &StreamKey,
+        side: usize,
+    ) -> FacetDrawer {
+        if !self.uses_qmc() {
+            return FacetDrawer::independent(*visible);
         }
+        let mut rng = key.derived(SCRAMBLES + side as u64).stream();
+        // The exit side advances through its points `fanout` times slower.
+        let fanout = if side == 1 { self.fanout() } else { 1 };
+        let points = self.samples.div_ceil(REPLICATES).div_ceil(fanout);
+        FacetDrawer::sobol(*visible, 2 * side, REPLICATES, points, &mut rng)
     }
 }
