@@ -347,17 +347,32 @@ impl RadiativeTransfer {
     /// binder) at vacuum wavelength `wavelength` (µm), THEORY.md Sec. 14: the films follow
     /// every facet, so the entrance, the exits and the internal reflections (binder → air
     /// amplitudes from the binder side, complex and retarding) take the coated amplitudes,
-    /// and the diffuse tail the coated internal reflectance. Without films, the model itself.
+    /// and the diffuse tail the coated internal reflectance. Without films, the bare model.
     ///
     /// # Errors
     /// [`ParamError`] naming `films` for a non-physical film or wavelength, or `n` when
     /// the binder index is not above 1 (the coated internal reflectance needs a critical
     /// angle).
     pub fn with_films(self, films: &[Film], wavelength: f64) -> Result<Self, ParamError> {
-        if films.is_empty() {
+        let n = self.n;
+        if films.is_empty() && self.coated.is_none() {
             return Ok(self);
         }
-        let n = self.n;
+        if films.is_empty() {
+            return Ok(RadiativeTransfer {
+                internal_reflectance: internal_diffuse_reflectance(n),
+                escape: Arc::new(escape_table(
+                    n,
+                    None,
+                    self.slopes,
+                    self.thickness,
+                    &self.phase,
+                )),
+                coated: None,
+                cache: PathCache::default(),
+                ..self
+            });
+        }
         if n <= 1.0 {
             return Err(ParamError {
                 key: "n".into(),

@@ -318,19 +318,24 @@ impl RoughSubsurface {
     /// binder) at vacuum wavelength `wavelength` (µm), THEORY.md Sec. 14: every facet
     /// carries the films, so both crossings take the coated amplitudes, and the internal
     /// reflectance `R` of the diffuse bulk is that of the coated surface. Without films, the
-    /// model itself.
+    /// bare model.
     ///
     /// # Errors
     /// [`ParamError`] naming `films` for a non-physical film or wavelength, or `n` when
     /// the binder index is not above 1 (the coated `R` needs a critical angle).
     pub fn with_films(self, films: &[Film], wavelength: f64) -> Result<Self, ParamError> {
+        let n = self.surface.n();
+        if films.is_empty() && self.coated.is_none() {
+            return Ok(self);
+        }
         if films.is_empty() {
+            let r = internal_diffuse_reflectance(n);
             return Ok(RoughSubsurface {
                 coated: None,
+                diffuse_factor: self.reflectance / (PI * (1.0 - self.reflectance * r) * n * n),
                 ..self
             });
         }
-        let n = self.surface.n();
         if n <= 1.0 {
             return Err(ParamError {
                 key: "n".into(),
