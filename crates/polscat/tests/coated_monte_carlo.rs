@@ -200,9 +200,9 @@ fn white_furnace_beneath_a_lossless_coated_surface_returns_all_light_the_coating
     use polscat::integrate::{hemispherical, Options};
     use polscat::polar::{Coating, Complex, Film};
     use polscat::Stokes;
-    let m = rt(&format!(
-        "n = 1.5\ng = 0.3\nalbedo = 1.0\nsamples = 1024\nfilms = [{{ n = 2.1, thickness = 0.08 }}, {{ n = 1.38, thickness = 0.25 }}]"
-    ));
+    let m = rt(
+        "n = 1.5\ng = 0.3\nalbedo = 1.0\nsamples = 1024\nfilms = [{ n = 2.1, thickness = 0.08 }, { n = 1.38, thickness = 0.25 }]",
+    );
     let films = [
         Film {
             n: Complex::new(2.1, 0.0),
