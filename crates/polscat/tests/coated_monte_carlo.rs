@@ -142,6 +142,50 @@ fn a_quarter_wave_antireflection_layer_raises_the_single_scattering_through_a_ro
 }
 
 #[test]
+fn a_coated_rough_subsurface_estimate_converts_to_other_bases_and_stokes_vectors_exactly() {
+    // The coated pairs carry all sixteen elements: the Stokes vector of light with a
+    // circular part, and the xyxy and plane bases with their errors, follow the samples.
+    use polscat::{Basis, Stokes};
+    let m = rough(0.4, 0.3, TWO_FILMS, 1024);
+    let rows: Vec<Geometry> = [(30.0, 40.0, 60.0), (50.0, 20.0, 250.0), (60.0, 45.0, 0.0)]
+        .iter()
+        .map(|&(a, b, c)| Geometry::from_degrees(a, b, c).unwrap())
+        .collect();
+    let psps = m.estimate_many(&rows);
+    let s_in = Stokes::new(1.0, 0.0, 0.6, 0.8);
+    for (s, e) in m.stokes_many(&rows, &s_in, &|_| {}).iter().zip(&psps) {
+        let direct = e.value * s_in;
+        assert!((s.value - direct).abs().max() < 1e-14 * direct[0].abs());
+        assert!(s.stderr[3] > 0.0);
+    }
+    let unpolarized = Stokes::new(1.0, 0.0, 0.0, 0.0);
+    for basis in [Basis::Xyxy, Basis::Plane] {
+        let converted = m.estimate_many_in(&rows, basis, &|_| {}).unwrap();
+        let stokes = m
+            .stokes_many_in(&rows, &unpolarized, basis, &|_| {})
+            .unwrap();
+        for ((g, p), (c, s)) in rows.iter().zip(&psps).zip(converted.iter().zip(&stokes)) {
+            let change = basis.change(g, m.mode()).unwrap();
+            let want = change.mueller(&p.value);
+            assert!(
+                largest_difference(&c.value, &want) < 1e-12 * want[(0, 0)],
+                "{basis}"
+            );
+            for r in 0..4 {
+                let (a, b) = (c.stderr[(r, 0)], s.stderr[r]);
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.max(1e-300),
+                    "{basis} row {r}: {a} {b}"
+                );
+            }
+            let total = |x: &Mueller| x.component_mul(x).sum();
+            let (t1, t0) = (total(&c.stderr), total(&p.stderr));
+            assert!((t1 - t0).abs() < 1e-9 * t0, "{basis}: {t1} {t0}");
+        }
+    }
+}
+
+#[test]
 fn films_on_a_rough_subsurface_need_a_binder_index_above_one_and_name_bad_keys() {
     let text = |n: f64, films: &str| {
         format!(
