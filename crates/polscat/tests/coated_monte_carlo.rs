@@ -284,6 +284,64 @@ fn white_furnace_beneath_a_lossless_coated_surface_returns_all_light_the_coating
 }
 
 #[test]
+fn an_absorbing_film_over_a_white_half_space_returns_less_than_it_lets_in() {
+    // ω = 1, τ = ∞: what enters through the film (T_in = 1 − R − A_in) all returns to the
+    // surface, where the film absorbs again, on every encounter (total internal reflection
+    // included): ∫ F₀₀ cos θs dΩs < T_in.
+    use polscat::integrate::{hemispherical, Options};
+    use polscat::polar::{Coating, Complex, Film};
+    use polscat::Stokes;
+    let m = rt("n = 1.5
+g = 0.3
+albedo = 1.0
+samples = 1024
+films = [{ n = 2.0, k = 0.1, thickness = 0.1 }]");
+    let film = Film {
+        n: Complex::new(2.0, 0.1),
+        thickness: 0.1,
+    };
+    let coating = Coating::new(Complex::new(1.5, 0.0), &[film], 0.55).unwrap();
+    let options = Options {
+        rel_tol: 1e-3,
+        abs_tol: 1e-5,
+        max_panels: 40,
+    };
+    // Light meeting the surface from inside as a Lambertian flux would leave with
+    // probability T_d/(1 − R_d) (hemispherical averages of T and |r|² from the binder):
+    // not exact for the traced light, but a scale the estimate must be near.
+    let surface = polscat::polar::Interface::coated(coating.clone());
+    let (mut t_d, mut r_d) = (0.0, 0.0);
+    let steps = 20_000;
+    for i in 0..steps {
+        let theta = (i as f64 + 0.5) / steps as f64 * std::f64::consts::FRAC_PI_2;
+        let w = 2.0 * theta.cos() * theta.sin() * std::f64::consts::FRAC_PI_2 / steps as f64;
+        let (ts, tp) = surface.internal_transmittance(theta.cos());
+        let f = surface.amplitudes(polscat::polar::Side::Binder, theta.cos());
+        t_d += w * 0.5 * (ts + tp);
+        r_d += w * 0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr());
+    }
+    let leaves = t_d / (1.0 - r_d);
+    for theta in [0.0f64, 60.0] {
+        let t = theta.to_radians();
+        let h = hemispherical(&m, t, &Stokes::new(1.0, 0.0, 0.0, 0.0), &options).unwrap();
+        let f = coating.from_air_exact(t.cos());
+        let cos_in = f.cos_iota_t.re;
+        let t_in = 1.5 * cos_in / t.cos() * 0.5 * (f.t_s.norm_sqr() + f.t_p.norm_sqr());
+        let r = 0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr());
+        assert!(
+            1.0 - r - t_in > 0.02,
+            "the film absorbs on the way in: {r} {t_in}"
+        );
+        let returned = h.stokes[0] / t_in;
+        assert!(
+            h.stokes[0] < t_in - 0.02 && (returned / leaves - 1.0).abs() < 0.05,
+            "θi = {theta}°: {} returned of {t_in} let in ({returned} against {leaves})",
+            h.stokes[0]
+        );
+    }
+}
+
+#[test]
 fn first_order_beneath_a_coated_smooth_surface_is_coated_single_scattering() {
     // Order 1 under a flat surface has no randomness left (the flight depth is integrated
     // in closed form): it equals THEORY.md Sec. 4 with the coated amplitudes.
