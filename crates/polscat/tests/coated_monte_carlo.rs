@@ -11,6 +11,17 @@ fn model(text: &str) -> Model {
 
 /// A rough-subsurface paint (`films` and `reflectance` as given) at 0.55 µm.
 fn rough(rms: f64, reflectance: f64, films: &str, samples: usize) -> Model {
+    rough_with(
+        "phase = \"rayleigh-hg\"\ng = 0.3",
+        rms,
+        reflectance,
+        films,
+        samples,
+    )
+}
+
+/// [`rough`] with the phase-function keys `phase`.
+fn rough_with(phase: &str, rms: f64, reflectance: f64, films: &str, samples: usize) -> Model {
     model(&format!(
         r#"
         wavelength = 0.55
@@ -18,7 +29,7 @@ fn rough(rms: f64, reflectance: f64, films: &str, samples: usize) -> Model {
         type = "rough-subsurface"
         n = 1.5
         slopes = {{ distribution = "gaussian", rms = {rms} }}
-        g = 0.3
+        {phase}
         albedo = 0.8
         reflectance = {reflectance}
         samples = {samples}
@@ -79,14 +90,20 @@ fn a_coated_nearly_smooth_rough_surface_equals_coated_single_scatter_plus_diffus
     // THEORY.md Sec. 9 step 5: the smooth limit is exact; at rms 0.002 every element agrees
     // to 1e-4 of m00, up to the Monte Carlo error — the retardance elements the films
     // bring included.
-    let mc = rough(0.002, 0.4, TWO_FILMS, 4000);
-    let smooth = model(&format!(
-        r#"
+    let mut retardance = 0.0f64;
+    for phase in [
+        "phase = \"rayleigh-hg\"\ng = 0.3",
+        "phase = \"hg\"\ng = 0.3",
+        "phase = \"rayleigh\"",
+    ] {
+        let mc = rough_with(phase, 0.002, 0.4, TWO_FILMS, 4000);
+        let smooth = model(&format!(
+            r#"
         wavelength = 0.55
         [[component]]
         type = "single-scatter"
         n = 1.5
-        g = 0.3
+        {phase}
         albedo = 0.8
         {TWO_FILMS}
         [[component]]
@@ -95,23 +112,23 @@ fn a_coated_nearly_smooth_rough_surface_equals_coated_single_scatter_plus_diffus
         reflectance = 0.4
         {TWO_FILMS}
         "#
-    ));
-    let mut retardance = 0.0f64;
-    for g in geometries() {
-        let e = mc.estimate(&g);
-        let exact = smooth.mueller(&g);
-        let m00 = exact[(0, 0)];
-        retardance = retardance.max(exact[(2, 3)].abs() / m00);
-        for r in 0..4 {
-            for c in 0..4 {
-                let d = (e.value[(r, c)] - exact[(r, c)]).abs();
-                assert!(
-                    d < 1e-4 * m00 + 5.0 * e.stderr[(r, c)],
-                    "{g:?} m{r}{c}: {} vs {} (se {}, m00 {m00})",
-                    e.value[(r, c)],
-                    exact[(r, c)],
-                    e.stderr[(r, c)]
-                );
+        ));
+        for g in geometries() {
+            let e = mc.estimate(&g);
+            let exact = smooth.mueller(&g);
+            let m00 = exact[(0, 0)];
+            retardance = retardance.max(exact[(2, 3)].abs() / m00);
+            for r in 0..4 {
+                for c in 0..4 {
+                    let d = (e.value[(r, c)] - exact[(r, c)]).abs();
+                    assert!(
+                        d < 1e-4 * m00 + 5.0 * e.stderr[(r, c)],
+                        "{phase} {g:?} m{r}{c}: {} vs {} (se {}, m00 {m00})",
+                        e.value[(r, c)],
+                        exact[(r, c)],
+                        e.stderr[(r, c)]
+                    );
+                }
             }
         }
     }
