@@ -59,6 +59,11 @@
 //!   `(seed, θi, i)`; the exit facets of a geometry are keyed by `(seed, θi, θs, φs)`. Paths
 //!   are traced in parallel and collected in order, and a geometry is evaluated on one
 //!   thread, so results are bit-identical on any number of threads.
+//! * **Films.** Beneath thin films (THEORY.md Sec. 14) the entrance and the exits take the
+//!   coated transmission amplitudes and every internal reflection the coated binder-side
+//!   `r_s`, `r_p`; what crosses at an encounter is what the coated `t` carries (an absorbing
+//!   film keeps the rest of `1 − |r|²`), in the escape weights, the escape quadrature and
+//!   the tail alike ([`RadiativeTransfer::with_films`]).
 //! * In the plane of incidence each estimate is averaged with its mirror image, which
 //!   cancels the eight elements coupling `(I, Q)` with `(U, V)` (zero by symmetry).
 

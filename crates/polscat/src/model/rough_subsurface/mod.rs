@@ -16,11 +16,16 @@
 //!
 //! # How it is computed
 //!
-//! * Below the critical angle every Fresnel transmission amplitude is real, so each
+//! * Below the critical angle every bare Fresnel transmission amplitude is real, so each
 //!   crossing is a *real* 2×2 Jones matrix scaled to carry the power transmittance
 //!   (amplitudes `t·sqrt(n cos ι_t / cos ι)`), the single-scattering term is the Mueller
 //!   matrix of the real product `J₂ R_out diag(1, cos θ) R_in J₁`, and the six elements that
 //!   need a retardance (`m03, m13, m23, m30, m31, m32`) are exactly zero.
+//! * Beneath thin films (THEORY.md Sec. 14) the film follows each facet: both crossings
+//!   take the coated amplitudes, complex even for lossless films, so a coated model's
+//!   crossings are complex Jones matrices and its pairs fill all sixteen elements
+//!   (module `coated`); `R` of the diffuse term is the coated surface's. The facets, streams and
+//!   points are the bare model's.
 //! * The depolarizing terms (`ρ`, and the whole phase function for `phase = "hg"`) are the
 //!   outer product of the first column of `T₂` and the first row of `T₁`.
 //! * The incident side (facet, refraction, `T₁`) does not depend on the scattered direction:
