@@ -1,41 +1,88 @@
 //! How the facet pairs of one geometry are drawn and visited: independent pairs by
-//! rejection, or scrambled Sobol points through the smooth weighted facet map, each exit
-//! facet shared by [`FANOUT`] (or [`FANOUT_HG`]) consecutive pairs of a replicate.
+//! rejection, or scrambled Sobol points through the smooth weighted facet map (both by
+//! [`FacetDrawer`], which radiative-transfer shares), each exit facet shared by [`FANOUT`]
+//! (or [`FANOUT_HG`]) consecutive pairs of a replicate.
 
-use super::crossing::{Block, Crossing};
+use super::coated::{CoatedCrossing, FullBlock, MIRROR_ODD};
+use super::crossing::{Block, Crossed, Crossing};
 use super::{
-    IncidentSide, RoughSubsurface, Sampling, EXIT_FACETS, FANOUT, FANOUT_HG, REPLICATES, SCRAMBLES,
+    Crossings, IncidentSide, RoughSubsurface, Sampling, EXIT_FACETS, FANOUT, FANOUT_HG, REPLICATES,
+    SCRAMBLES,
 };
 use crate::geometry::{Geometry, Mode};
 use crate::phase::PhaseKind;
-use crate::polar::SpBasis;
-use crate::sampling::{owen_uniform, sobol_bits, StreamKey};
-use crate::slope::{SmoothVisibleSlopes, VisibleSlopes};
-use rand::Rng;
-use rand_pcg::Pcg64;
+use crate::polar::{SpBasis, Vec3};
+use crate::sampling::StreamKey;
+use crate::slope::{FacetDrawer, VisibleSlopes};
 
-/// The randomization of one side's points (see [`RoughSubsurface::draw`]).
-pub(super) enum Drawer {
-    Independent,
-    Sobol {
-        smooth: Box<SmoothVisibleSlopes>,
-        /// The replicates' Owen scrambles of the side's two dimensions.
-        seeds: Vec<[u32; 2]>,
-        /// The bit-reversed Sobol points of the side's two dimensions, by point index.
-        points: Vec<[u32; 2]>,
-    },
-}
+/// The elements of a [`Block`] that couple `(I, Q)` with `(U, V)` (`m02 m12 m20 m21`): those
+/// the mirror image `y → −y` of a pair reverses.
+const MIRROR_ODD_BLOCK: [usize; 4] = [2, 5, 6, 7];
 
 impl RoughSubsurface {
-    /// Runs the pairs of one geometry through `visit`, with the incident side drawn for its
-    /// angle of incidence.
+    /// Runs the pairs of one geometry of a bare model through `visit`, with the incident
+    /// side drawn for its angle of incidence by the same model.
     pub(super) fn for_each_pair(
         &self,
         side: &IncidentSide,
         g: &Geometry,
-        mut visit: impl FnMut(usize, &Block),
+        visit: impl FnMut(usize, &Block),
     ) {
-        debug_assert_eq!(side.theta_i.to_bits(), g.theta_i.to_bits());
+        let Crossings::Bare(crossings) = &side.crossings else {
+            unreachable!("a bare model draws bare crossings")
+        };
+        self.visit_pairs(
+            side.theta_i,
+            crossings,
+            g,
+            |tilt, weight, k_s, b_s| Crossing::leaving(&self.surface, tilt, weight, k_s, b_s),
+            |inc, out| self.pair(inc, out),
+            &MIRROR_ODD_BLOCK,
+            visit,
+        );
+    }
+
+    /// [`RoughSubsurface::for_each_pair`] for a coated model: all sixteen elements of each
+    /// pair.
+    pub(super) fn for_each_coated_pair(
+        &self,
+        side: &IncidentSide,
+        g: &Geometry,
+        visit: impl FnMut(usize, &FullBlock),
+    ) {
+        let (Crossings::Coated(crossings), Some(coated)) = (&side.crossings, &self.coated) else {
+            unreachable!("a coated model draws coated crossings")
+        };
+        self.visit_pairs(
+            side.theta_i,
+            crossings,
+            g,
+            |tilt, weight, k_s, b_s| {
+                CoatedCrossing::leaving(&self.surface, coated, tilt, weight, k_s, b_s)
+            },
+            |inc, out| self.coated_pair(inc, out),
+            &MIRROR_ODD,
+            visit,
+        );
+    }
+
+    /// The pairs of one geometry: each incident crossing of `crossings` (drawn for
+    /// `theta_i`) with the exit crossing `leaving` draws for its replicate, combined by
+    /// `pair` into `K` Mueller elements and weighted by the facets' importance; in the plane
+    /// of incidence the elements `mirror_odd` are zeroed (see below).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn visit_pairs<C: Crossed, const K: usize>(
+        &self,
+        theta_i: f64,
+        crossings: &[Option<C>],
+        g: &Geometry,
+        leaving: impl Fn([f64; 2], f64, &Vec3, &SpBasis) -> Option<C>,
+        pair: impl Fn(&C, &C) -> [f64; K],
+        mirror_odd: &[usize],
+        mut visit: impl FnMut(usize, &[f64; K]),
+    ) {
+        debug_assert_eq!(theta_i.to_bits(), g.theta_i.to_bits());
         let k_s = g.k_scattered(Mode::Reflection);
         let b_s = SpBasis::of(&k_s);
         let visible = VisibleSlopes::exiting(self.slopes, &k_s);
@@ -45,20 +92,20 @@ impl RoughSubsurface {
         let mut rng = key.stream();
         let drawer = self.drawer(&visible, &key, 1);
         let fanout = self.fanout();
-        let mut exits: [Option<Crossing>; REPLICATES] = [None; REPLICATES];
-        for (index, inc) in side.crossings.iter().enumerate() {
+        let mut exits: [Option<C>; REPLICATES] = [None; REPLICATES];
+        for (index, inc) in crossings.iter().enumerate() {
             // Every pair (or every `fanout`-th of a replicate) draws its exit facet, so the
             // streams do not depend on which incident rays were lost.
             let (rep, q) = (index % REPLICATES, index / REPLICATES);
             if q % fanout == 0 {
                 let exit_index = (q / fanout) * REPLICATES + rep;
-                let (tilt, weight) = self.draw(&visible, &drawer, exit_index, &mut rng);
-                exits[rep] = Crossing::leaving(&self.surface, tilt, weight, &k_s, &b_s);
+                let (tilt, weight) = drawer.draw(exit_index, &mut rng);
+                exits[rep] = leaving(tilt, weight, &k_s, &b_s);
             }
             if let (Some(inc), Some(out)) = (inc, &exits[rep]) {
-                let mut block = self.pair(inc, out);
+                let mut block = pair(inc, out);
                 if self.sampling == Sampling::Sobol {
-                    let w = inc.weight * out.weight;
+                    let w = inc.weight() * out.weight();
                     for x in &mut block {
                         *x *= w;
                     }
@@ -68,7 +115,7 @@ impl RoughSubsurface {
                     // Mueller matrix is S M S, S = diag(1, 1, −1, −1); averaging the two
                     // (antithetic pairs, for free) cancels the elements coupling (I, Q)
                     // with (U, V), which vanish in the plane of incidence.
-                    for k in [2, 5, 6, 7] {
+                    for &k in mirror_odd {
                         block[k] = 0.0;
                     }
                 }
@@ -87,53 +134,22 @@ impl RoughSubsurface {
         }
     }
 
-    /// The per-replicate randomization of the quasi-random points of one side (`side` 0:
-    /// incident, 1: exit), from the side's key.
-    pub(super) fn drawer(&self, visible: &VisibleSlopes, key: &StreamKey, side: usize) -> Drawer {
-        if !self.uses_qmc() {
-            return Drawer::Independent;
-        }
-        let mut rng = key.derived(SCRAMBLES + side as u64).stream();
-        let dim0 = 2 * side;
-        // The exit side advances through its points `fanout` times slower.
-        let fanout = if side == 1 { self.fanout() } else { 1 };
-        Drawer::Sobol {
-            smooth: Box::new(SmoothVisibleSlopes::new(*visible)),
-            seeds: (0..REPLICATES).map(|_| [rng.gen(), rng.gen()]).collect(),
-            points: (0..self.samples.div_ceil(REPLICATES).div_ceil(fanout) as u32)
-                .map(|q| {
-                    [
-                        sobol_bits(q, dim0).reverse_bits(),
-                        sobol_bits(q, dim0 + 1).reverse_bits(),
-                    ]
-                })
-                .collect(),
-        }
-    }
-
-    /// The facet of pair `index` for the side of `drawer` and its importance weight.
-    /// Independent: exact rejection sampling from the side's stream. Sobol: point
-    /// `index / R` of the side's two dimensions under the replicate's Owen scrambles,
-    /// through the smooth weighted map.
-    #[inline]
-    pub(super) fn draw(
+    /// The facets of one side (`side` 0: incident, 1: exit), seen as `visible`: independent
+    /// pairs by rejection, or the side's two dimensions of the Sobol points under
+    /// per-replicate scrambles from the side's key.
+    pub(super) fn drawer(
         &self,
         visible: &VisibleSlopes,
-        drawer: &Drawer,
-        index: usize,
-        rng: &mut Pcg64,
-    ) -> ([f64; 2], f64) {
-        match drawer {
-            Drawer::Independent => (visible.sample(|| rng.gen::<f64>()), 1.0),
-            Drawer::Sobol {
-                smooth,
-                seeds,
-                points,
-            } => {
-                let (rep, q) = (index % REPLICATES, index / REPLICATES);
-                let (p, seed) = (points[q], seeds[rep]);
-                smooth.sample([owen_uniform(p[0], seed[0]), owen_uniform(p[1], seed[1])])
-            }
+        key: &StreamKey,
+        side: usize,
+    ) -> FacetDrawer {
+        if !self.uses_qmc() {
+            return FacetDrawer::independent(*visible);
         }
+        let mut rng = key.derived(SCRAMBLES + side as u64).stream();
+        // The exit side advances through its points `fanout` times slower.
+        let fanout = if side == 1 { self.fanout() } else { 1 };
+        let points = self.samples.div_ceil(REPLICATES).div_ceil(fanout);
+        FacetDrawer::sobol(*visible, 2 * side, REPLICATES, points, &mut rng)
     }
 }
