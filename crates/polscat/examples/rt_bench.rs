@@ -9,6 +9,9 @@
 //! `… -- truncation`: what the two approximations neglect, on the smooth white paint at
 //! θi = 60° (θs = −80…80° by 10°): the same paths traced to fewer orders before the tail
 //! treatment, and carried fully polarized for more orders.
+//!
+//! `… -- azimuth`: what tracing depolarized paths in depth alone neglects, against the same
+//! models traced in three dimensions throughout (in and out of the plane, flat and rough).
 
 use polscat::model::{RadiativeTransfer, TRACED_ORDERS};
 use polscat::{parse_model, Component, Estimate, Geometry, Model};
@@ -181,10 +184,51 @@ fn truncation() {
     }
 }
 
+/// What tracing depolarized paths in depth alone neglects: the same model traced in three
+/// dimensions throughout, in and out of the plane, flat and rough.
+fn azimuth() {
+    let mut geometries = in_plane(60.0, -80, 80, 20);
+    for phi in [45.0, 90.0, 135.0] {
+        for ts in [30.0, 60.0] {
+            geometries.push(Geometry::from_degrees(60.0, ts, phi).unwrap());
+        }
+    }
+    println!("depolarized paths in depth alone (default) against three dimensions throughout:");
+    println!(
+        "{:>7} {:>6} {:>5} {:>12} {:>12} {:>12} {:>12} {:>10}",
+        "albedo", "rms", "g", "max Δm00/m00", "max Δmij/m00", "(se00/m00)", "(se/m00)", "max |Δ|/σ"
+    );
+    for (albedo, rms, g) in [(1.0, 0.0, 0.3), (0.999, 0.3, 0.3), (0.999, 0.3, 0.7)] {
+        let slopes = if rms > 0.0 {
+            format!("slopes = {{ distribution = \"gaussian\", rms = {rms} }}\n")
+        } else {
+            String::new()
+        };
+        let m = parse_model(
+            &format!(
+                "[[component]]\ntype = \"radiative-transfer\"\nn = 1.5\n{slopes}g = {g}\nalbedo = {albedo}\nsamples = 16384\n"
+            ),
+            "azimuth.toml",
+        )
+        .unwrap();
+        let Component::RadiativeTransfer(rt) = &m.components()[0].component else {
+            unreachable!()
+        };
+        let full = rt.with_azimuth_orders(u32::MAX);
+        let a: Vec<Estimate> = geometries.iter().map(|x| rt.estimate(x)).collect();
+        let b: Vec<Estimate> = geometries.iter().map(|x| full.estimate(x)).collect();
+        let (d00, d, s00, s, sigmas) = compare(&a, &b);
+        println!(
+            "{albedo:>7} {rms:>6} {g:>5} {d00:>12.2e} {d:>12.2e} {s00:>12.2e} {s:>12.2e} {sigmas:>10.2}"
+        );
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("truncation") => truncation(),
+        Some("azimuth") => azimuth(),
         Some("scan") | None => {
             let paths: Vec<usize> = args.iter().skip(1).map(|s| s.parse().unwrap()).collect();
             scan(if paths.is_empty() {

@@ -311,7 +311,7 @@ fn an_absorbing_film_over_a_white_half_space_returns_less_than_it_lets_in() {
     let m = rt("n = 1.5
 g = 0.3
 albedo = 1.0
-samples = 1024
+samples = 4096
 films = [{ n = 2.0, k = 0.1, thickness = 0.1 }]");
     let film = Film {
         n: Complex::new(2.0, 0.1),
@@ -325,7 +325,8 @@ films = [{ n = 2.0, k = 0.1, thickness = 0.1 }]");
     };
     // Light meeting the surface from inside as a Lambertian flux would leave with
     // probability T_d/(1 − R_d) (hemispherical averages of T and |r|² from the binder):
-    // not exact for the traced light, but a scale the estimate must be near.
+    // not exact for the traced light (measured 2-3 % off with 4096 paths, whose own
+    // error is about 1 %), but a scale the estimate must be near.
     let surface = polscat::polar::Interface::coated(coating.clone());
     let (mut t_d, mut r_d) = (0.0, 0.0);
     let steps = 20_000;
@@ -351,7 +352,7 @@ films = [{ n = 2.0, k = 0.1, thickness = 0.1 }]");
         );
         let returned = h.stokes[0] / t_in;
         assert!(
-            h.stokes[0] < t_in - 0.02 && (returned / leaves - 1.0).abs() < 0.05,
+            h.stokes[0] < t_in - 0.02 && (returned / leaves - 1.0).abs() < 0.06,
             "θi = {theta}°: {} returned of {t_in} let in ({returned} against {leaves})",
             h.stokes[0]
         );

@@ -37,11 +37,20 @@
 //!   is carried, each new direction drawn from the intensity that the path's unpolarized
 //!   column scatters into, which keeps the weights bounded
 //!   ([`RadiativeTransfer::scatter_polarized`]); beyond, the light arriving at each vertex
-//!   is taken as unpolarized (its intensity kept: `W → e₀ ⊗ W₀·`), so a path carries one
-//!   scalar and the first row of `W` at the switch. The last scattering still polarizes
-//!   (its phase matrix's first column), as do the internal reflections and the exit. What
-//!   this neglects, and its measured size, is in the user documentation
+//!   is taken as unpolarized (its intensity kept: `W → e₀ ⊗ r`), so a path carries one
+//!   scalar and a row `r` fixed at the switch. `r` is `W₀₀` times the entry's
+//!   diattenuation (the first row of `T₁` over its `m00`): how much light enters depends
+//!   on the incident polarization for good, while what the polarized orders add to the
+//!   row — a memory of the light's polarization inside — is what those orders lose, the
+//!   reciprocal image of taking the arriving light as unpolarized (and, measured, as small
+//!   an effect; keeping `W₀·` instead adds its random memory to the variance of the
+//!   incident-polarization columns). The last scattering still polarizes (its phase
+//!   matrix's first column), as do the internal reflections and the exit. What this
+//!   neglects, and its measured size, is in the user documentation
 //!   (`docs/src/radiative-transfer.md`).
+//! * **Depolarized steps** draw their direction without an s/p basis (unpolarized light
+//!   scatters alike in any frame about the ray) and find the basis again only at the
+//!   interface and for the flights they store.
 //! * **The tail of high orders.** In a conservative half-space the chance of more than `m`
 //!   scatterings falls only like `m^{−1/2}`. Paths are traced to [`TRACED_ORDERS`]
 //!   scatterings (a depolarized step costs a few tens of nanoseconds). Light still inside
@@ -108,6 +117,25 @@ pub const MAX_PATHS: usize = 1_000_000;
 /// a vertex is taken as unpolarized (module docs).
 pub const POLARIZED_ORDERS: u32 = 30;
 
+/// The azimuthal memory below which a depolarized path is traced in depth alone: from the
+/// order `m` where `|g|^m` falls below it (and no sooner than [`POLARIZED_ORDERS`]), a
+/// path between two meetings with the interface carries only its depth, direction cosine
+/// and weight, and its direction's azimuth is drawn afresh, uniformly, where the interface
+/// needs it. The azimuth of the light's direction relative to the plane of incidence is
+/// forgotten like the first Legendre moment of the phase function, `g^m`.
+pub const AZIMUTH_MEMORY: f64 = 1e-8;
+
+/// The first order traced in depth alone for a phase function of asymmetry `g`.
+fn azimuth_orders(phase: &PhaseFunction) -> u32 {
+    let g = phase.hg.g().abs();
+    let memory = if g > 0.0 {
+        (AZIMUTH_MEMORY.ln() / g.ln()).ceil().min(1e9) as u32
+    } else {
+        0
+    };
+    memory.max(POLARIZED_ORDERS)
+}
+
 /// Scattering orders traced before the remaining light is emitted as a diffuse source
 /// (lossless media) or dropped (module docs).
 pub const TRACED_ORDERS: u32 = 100_000;
@@ -137,6 +165,8 @@ pub struct RadiativeTransfer {
     samples: usize,
     seed: u64,
     polarized_orders: u32,
+    /// The order from which depolarized paths are traced in depth alone ([`AZIMUTH_MEMORY`]).
+    azimuth_orders: u32,
     traced_orders: u32,
     /// `R` of THEORY.md Sec. 5 (the tail's diffuse source).
     internal_reflectance: f64,
@@ -352,6 +382,7 @@ impl RadiativeTransfer {
             samples,
             seed,
             polarized_orders: POLARIZED_ORDERS,
+            azimuth_orders: azimuth_orders(&phase),
             traced_orders: TRACED_ORDERS,
             internal_reflectance: internal_diffuse_reflectance(n),
             escape: Arc::new(escape_table(n, None, slopes, thickness, &phase)),
@@ -514,6 +545,17 @@ impl RadiativeTransfer {
     pub fn with_polarized_orders(&self, orders: u32) -> Self {
         RadiativeTransfer {
             polarized_orders: orders,
+            ..self.clone()
+        }
+    }
+
+    /// The same model with depolarized paths traced in three dimensions up to another
+    /// order (default: where the azimuthal memory falls below [`AZIMUTH_MEMORY`]), for
+    /// measuring what tracing them in depth alone neglects; `u32::MAX`: never in depth
+    /// alone.
+    pub fn with_azimuth_orders(&self, orders: u32) -> Self {
+        RadiativeTransfer {
+            azimuth_orders: orders,
             ..self.clone()
         }
     }

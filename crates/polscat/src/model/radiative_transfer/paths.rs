@@ -2,6 +2,7 @@
 //! events they contribute (THEORY.md Sec. 13, "A path").
 
 use super::*;
+use rand_distr::Exp1;
 
 /// A flight while its path is traced: where it starts, its direction, and the light it
 /// carries (the path matrix, or for a depolarized path the intensity `s`).
@@ -217,15 +218,7 @@ impl RadiativeTransfer {
     pub(super) fn scatter_unpolarized(&self, k: &Vec3, rng: &mut Pcg64) -> (Vec3, f64) {
         let cos_t = self.phase.sample_cos_theta(rng.gen::<f64>());
         let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
-        let (cos_p, sin_p) = loop {
-            let x = 2.0 * rng.gen::<f64>() - 1.0;
-            let y = 2.0 * rng.gen::<f64>() - 1.0;
-            let r2 = x * x + y * y;
-            if r2 < 1.0 && r2 > 1e-12 {
-                // The angle of (x, y) doubled: uniform on the circle.
-                break ((x * x - y * y) / r2, 2.0 * x * y / r2);
-            }
-        };
+        let (cos_p, sin_p) = unit_circle(rng);
         let sign = 1f64.copysign(k.z);
         let a = -1.0 / (sign + k.z);
         let b = k.x * k.y * a;
@@ -347,6 +340,10 @@ impl RadiativeTransfer {
         // The flight whose vertex came last, while the light it sent on has not yet met
         // the interface or another vertex.
         let mut pending: Option<Flight> = None;
+        // A flight length already drawn by the walk in depth alone, for the flight that
+        // meets the interface.
+        let mut drawn: Option<f64> = None;
+        let in_depth = self.max_order.is_none() && self.thickness.is_infinite();
         loop {
             if m > last && !emits_tail {
                 return out;
@@ -362,7 +359,7 @@ impl RadiativeTransfer {
             if m <= last && self.max_order == Some(m) && self.keeps(m) {
                 self.store(&mut out, &flight, 1.0);
             }
-            let ell = -(-rng.gen::<f64>()).ln_1p();
+            let ell = drawn.take().unwrap_or_else(|| rng.sample::<f64, _>(Exp1));
             let substrate = if k.z < 0.0 {
                 let c = -k.z;
                 if tau.is_finite() && z + ell * c >= tau {
@@ -493,6 +490,36 @@ impl RadiativeTransfer {
                 continue;
             }
             // Scatter at the vertex of order m.
+            if depolarized && in_depth && m >= self.azimuth_orders && m >= self.min_order {
+                let arriving_from = pending.map_or(z, |p| p.z);
+                match self.walk_in_depth(z, arriving_from, k.z, s, m, last, &mut rng) {
+                    Walk::Absorbed => return out,
+                    Walk::Beyond { s: left } => {
+                        if emits_tail {
+                            out.tail = left;
+                        }
+                        return out;
+                    }
+                    Walk::Surfaces(w) => {
+                        pending = Some(Flight {
+                            z: w.from,
+                            k: w.arriving,
+                            basis: SpBasis::of(&w.arriving),
+                            w: None,
+                            s: w.s_arriving,
+                            order: w.order,
+                        });
+                        z = w.z;
+                        s = w.s;
+                        m = w.order + 1;
+                        scattered = Some((w.arriving, w.cos_t));
+                        k = w.k;
+                        stale = true;
+                        drawn = Some(w.ell);
+                        continue;
+                    }
+                }
+            }
             if depolarized {
                 let (k_new, cos_t) = self.scatter_unpolarized(&k, &mut rng);
                 s *= self.albedo;
@@ -509,6 +536,66 @@ impl RadiativeTransfer {
                 basis = b_new;
             }
             m += 1;
+        }
+    }
+
+    /// Traces a depolarized path in depth alone (module docs) from its scattering at the
+    /// vertex of order `m` at depth `z`, reached by a flight from depth `from` with direction
+    /// cosine `kz` carrying weight `s`, until a flight meets the interface, the path is
+    /// absorbed (Russian roulette), or it reaches an order beyond `last`. Each step is a
+    /// scattering (`cos θ` from the phase function, the azimuth about the ray uniform, so
+    /// the new direction cosine is `kz cos θ + sin θ sqrt(1 − kz²) cos φ`), the albedo and
+    /// the roulette, and a flight of `Exp(1)` optical length. At the interface the two
+    /// directions of the last scattering are made three-dimensional with a uniform azimuth,
+    /// consistently with `cos θ` and `φ`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn walk_in_depth(
+        &self,
+        mut z: f64,
+        mut from: f64,
+        mut kz: f64,
+        mut s: f64,
+        mut m: u32,
+        last: u32,
+        rng: &mut Pcg64,
+    ) -> Walk {
+        loop {
+            let s_arriving = s;
+            let cos_t = self.phase.sample_cos_theta(rng.gen::<f64>());
+            let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+            let (cos_p, sin_p) = unit_circle(rng);
+            let rho = (1.0 - kz * kz).max(0.0).sqrt();
+            let kz_new = (kz * cos_t + sin_t * rho * cos_p).clamp(-1.0, 1.0);
+            s *= self.albedo;
+            if !roulette(&mut s, rng) {
+                return Walk::Absorbed;
+            }
+            let ell: f64 = rng.sample(Exp1);
+            if kz_new > 0.0 && ell * kz_new >= z {
+                let (ca, sa) = unit_circle(rng);
+                let arriving = Vec3::new(rho * ca, rho * sa, kz);
+                let e_h = Vec3::new(-kz * ca, -kz * sa, rho);
+                let e_phi = Vec3::new(-sa, ca, 0.0);
+                let k = (arriving * cos_t + (e_h * cos_p + e_phi * sin_p) * sin_t).normalize();
+                return Walk::Surfaces(Surfacing {
+                    from,
+                    arriving,
+                    s_arriving,
+                    order: m,
+                    z,
+                    s,
+                    cos_t,
+                    k,
+                    ell,
+                });
+            }
+            from = z;
+            z -= ell * kz_new;
+            kz = kz_new;
+            m += 1;
+            if m > last {
+                return Walk::Beyond { s };
+            }
         }
     }
 
@@ -544,6 +631,55 @@ impl RadiativeTransfer {
         let escape = self.escape_probability(f.z, &f.k, &basis, &arriving);
         if escape > 0.0 {
             self.store(out, f, transmitted / escape);
+        }
+    }
+}
+
+/// How a walk in depth alone ends ([`RadiativeTransfer::walk_in_depth`]).
+pub(super) enum Walk {
+    /// Russian roulette ended the path.
+    Absorbed,
+    /// The path reached an order beyond the traced ones, with weight `s`.
+    Beyond {
+        /// The weight still inside.
+        s: f64,
+    },
+    /// The flight after a scattering meets the interface.
+    Surfaces(Surfacing),
+}
+
+/// The scattering whose flight meets the interface, in three dimensions.
+pub(super) struct Surfacing {
+    /// The depth the flight arriving at the vertex started from.
+    pub(super) from: f64,
+    /// The arriving direction.
+    pub(super) arriving: Vec3,
+    /// The weight arriving at the vertex.
+    pub(super) s_arriving: f64,
+    /// The vertex's order.
+    pub(super) order: u32,
+    /// The vertex's depth.
+    pub(super) z: f64,
+    /// The weight leaving the vertex.
+    pub(super) s: f64,
+    /// The scattering angle's cosine.
+    pub(super) cos_t: f64,
+    /// The direction leaving the vertex.
+    pub(super) k: Vec3,
+    /// The optical length of the flight that meets the interface.
+    pub(super) ell: f64,
+}
+
+/// A uniform point `(cos φ, sin φ)` on the unit circle, by Marsaglia's polar rejection (no
+/// trigonometric call): the angle of a uniform point of the unit disk, doubled.
+#[inline]
+pub(super) fn unit_circle(rng: &mut Pcg64) -> (f64, f64) {
+    loop {
+        let x = 2.0 * rng.gen::<f64>() - 1.0;
+        let y = 2.0 * rng.gen::<f64>() - 1.0;
+        let r2 = x * x + y * y;
+        if r2 < 1.0 && r2 > 1e-12 {
+            return ((x * x - y * y) / r2, 2.0 * x * y / r2);
         }
     }
 }
