@@ -12,6 +12,7 @@ The same model files and the same numbers as the ``polscat`` command line::
     p["brdf"], p["eta"], p["dop"], p["docp"]
 
 ``Model.integrate`` and ``polscat.fit`` are the command line's ``integrate`` and ``fit``;
+``polscat.color`` is ``polscat color`` (CIE XYZ, L*a*b* and sRGB under D65);
 ``polscat.export`` is ``polscat export`` (a pBSDF table for Mitsuba 3), and
 ``polscat.evaluate_distributed`` is ``Model.mueller`` over a Dask cluster.
 Angles are in degrees and broadcast against each other as numpy's arguments do; a
@@ -20,7 +21,7 @@ Invalid models, angles and polarizations raise ``ValueError`` with the command l
 message.
 """
 
-from ._polscat import FitResult, Model, __version__, fit
+from ._polscat import FitResult, Model, __version__, color, fit
 from .distributed import evaluate_distributed, export
 
-__all__ = ["FitResult", "Model", "__version__", "evaluate_distributed", "export", "fit"]
+__all__ = ["FitResult", "Model", "__version__", "color", "evaluate_distributed", "export", "fit"]

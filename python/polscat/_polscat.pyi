@@ -154,6 +154,25 @@ def fit(
     of rows without a ``basis`` column: the model is converted into it (THEORY.md
     Sec. 12)."""
 
+def color(
+    model: str | PathLike[str] | dict[str, object] | Model,
+    theta_i: _Angles,
+    theta_s: _Angles,
+    phi_s: _Angles,
+    polarization: _Polarization | None = None,
+    *,
+    step: int = 5,
+) -> dict[str, npt.NDArray[np.float64]]:
+    """The colour of the light ``model`` scatters under illuminant D65 (CIE 1931 2°
+    observer) at each geometry, as ``polscat color``: ``model`` is a model file (its
+    dispersions and spectral tables evaluated every ``step`` nm of 380–780 nm), a model dict,
+    or a ``Model`` (built at one wavelength, so a grey). The scattered intensity for incident
+    light of ``polarization`` (default unpolarized: m00) is integrated to XYZ with Y = 100
+    for the perfect white diffuser. Returns arrays of the broadcast shape plus a last axis:
+    ``"XYZ"`` (3), ``"xy"`` (2), ``"Lab"`` (3), ``"rgb_linear"`` (3, unclipped), ``"rgb"``
+    (3, encoded sRGB in [0, 1]) and ``"rgb8"`` (3, 0–255)."""
+    ...
+
 def export_pbsdf(
     model: Model | str | dict[str, object],
     path: str | PathLike[str],

@@ -1,6 +1,7 @@
 //! `polscat`: the command line over the polscat library (CONTRACT.md).
 
 mod args;
+mod color;
 mod eval;
 mod export;
 mod figure;
@@ -29,6 +30,9 @@ struct Cli {
 enum Command {
     /// Evaluate a model's Mueller-matrix BRDF (or BTDF) on a scan or a list of geometries.
     Eval(eval::EvalArgs),
+    /// The colour of a model's scattered light under D65 at each geometry: CIE 1931 XYZ,
+    /// x y, L*a*b* and sRGB, from the model at every wavelength of 380–780 nm.
+    Color(color::ColorArgs),
     /// Fit a model's parameters to a measured scan, with standard errors.
     Fit(fit::FitArgs),
     /// Directional–hemispherical reflectance (or transmittance) with an error estimate.
@@ -52,6 +56,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Models(a) => models::run(a),
         Command::Fit(a) => fit::run(a),
+        Command::Color(a) => color::run(a),
         Command::Integrate(a) => integrate::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Paper(a) => paper::run(a),

@@ -25,6 +25,7 @@ use rayon::prelude::*;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+mod color;
 mod export;
 
 /// Geometries per parallel task; arrays of at most this many are evaluated on the calling
@@ -761,6 +762,7 @@ fn _polscat(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<FitResult>()?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     export::register(m)?;
+    color::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

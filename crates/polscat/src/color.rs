@@ -23,6 +23,19 @@
 //! then each component encoded as `12.92 c` for `c ≤ 0.0031308` and
 //! `1.055 c^{1/2.4} − 0.055` above, after clipping `c` to `[0, 1]` (values outside are out
 //! of the sRGB gamut or brighter than its white; the linear values are kept unclipped).
+//!
+//! CIE 1976 L*a*b* relative to a white `(Xn, Yn, Zn)` (here the perfect white diffuser of
+//! the same sums, so a grey has `a* = b* = 0` exactly):
+//! `L* = 116 f(Y/Yn) − 16`, `a* = 500 (f(X/Xn) − f(Y/Yn))`, `b* = 200 (f(Y/Yn) − f(Z/Zn))`,
+//! `f(t) = t^{1/3}` for `t > (6/29)³`, `t/(3 (6/29)²) + 4/29` below. Light brighter than
+//! the white (a highlight) has `L* > 100`.
+//!
+//! [`SpectralModel`] evaluates a model file at every wavelength of the grid and gives the
+//! colour of its scattered light at each geometry.
+
+mod spectral;
+
+pub use spectral::{Color, ColorRow, SpectralModel, COLOR_COLUMNS};
 
 use std::sync::OnceLock;
 
@@ -87,6 +100,24 @@ pub struct Srgb {
     pub linear: [f64; 3],
     /// Gamma-encoded `(R, G, B)` in `[0, 1]`, from the linear values clipped to `[0, 1]`.
     pub encoded: [f64; 3],
+}
+
+/// A colour in CIE 1976 L*a*b* (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lab {
+    /// Lightness L* (100 for the white).
+    pub l: f64,
+    /// a*, green (−) to red (+).
+    pub a: f64,
+    /// b*, blue (−) to yellow (+).
+    pub b: f64,
+}
+
+impl Srgb {
+    /// The encoded colour in 8 bits per component, `round(255 c)`.
+    pub fn bytes(&self) -> [u8; 3] {
+        self.encoded.map(|c| (255.0 * c).round().clamp(0.0, 255.0) as u8)
+    }
 }
 
 /// The rows of the CIE table: `(λ in nm, x̄, ȳ, z̄, D65)`.
@@ -156,6 +187,12 @@ impl ColorWeights {
         }
     }
 
+    /// XYZ of the perfect white diffuser (radiance factor 1 at every wavelength), the white
+    /// of [`Xyz::lab`] for these weights: `Y = 100`.
+    pub fn white(&self) -> Xyz {
+        self.xyz_of_radiance_factor(&vec![1.0; self.weights.len()])
+    }
+
     /// XYZ of a BRDF `f(λ)` (sr⁻¹) given at [`ColorWeights::wavelengths`]: the radiance
     /// factor `π f`.
     ///
@@ -172,6 +209,24 @@ impl Xyz {
     pub fn chromaticity(&self) -> (f64, f64) {
         let sum = self.x + self.y + self.z;
         (self.x / sum, self.y / sum)
+    }
+
+    /// CIE 1976 L*a*b* relative to the white `white` (module docs).
+    pub fn lab(&self, white: &Xyz) -> Lab {
+        fn f(t: f64) -> f64 {
+            const D: f64 = 6.0 / 29.0;
+            if t > D * D * D {
+                t.cbrt()
+            } else {
+                t / (3.0 * D * D) + 4.0 / 29.0
+            }
+        }
+        let (fx, fy, fz) = (f(self.x / white.x), f(self.y / white.y), f(self.z / white.z));
+        Lab {
+            l: 116.0 * fy - 16.0,
+            a: 500.0 * (fx - fy),
+            b: 200.0 * (fy - fz),
+        }
     }
 
     /// The sRGB colour (module docs).
@@ -307,6 +362,20 @@ mod tests {
     }
 
     #[test]
+    fn lab_of_the_white_is_100_0_0_and_of_a_grey_has_no_chroma() {
+        let w = ColorWeights::d65(Step::Nm5);
+        let white = w.white();
+        let lab = white.lab(&white);
+        assert!((lab.l - 100.0).abs() < 1e-12 && lab.a.abs() < 1e-12 && lab.b.abs() < 1e-12);
+        // 18 % grey: L* = 116 · 0.18^{1/3} − 16 = 49.496.
+        let grey = flat(&w, 0.18).lab(&white);
+        assert!((grey.l - 49.496).abs() < 1e-3 && grey.a.abs() < 1e-12 && grey.b.abs() < 1e-12);
+        // Below (6/29)³ the linear branch: L* = 903.3 Y/Yn.
+        let dark = flat(&w, 0.001).lab(&white);
+        assert!((dark.l - 0.9033).abs() < 1e-3, "{dark:?}");
+    }
+
+    #[test]
     fn a_red_spectrum_is_red() {
         // Reflecting only above 600 nm.
         let w = ColorWeights::d65(Step::Nm5);
@@ -315,7 +384,10 @@ mod tests {
             .iter()
             .map(|&l| if l > 0.6 { 0.8 } else { 0.04 })
             .collect();
-        let rgb = w.xyz_of_radiance_factor(&beta).srgb().encoded;
+        let xyz = w.xyz_of_radiance_factor(&beta);
+        let rgb = xyz.srgb().encoded;
         assert!(rgb[0] > 0.7 && rgb[1] < 0.5 && rgb[2] < 0.5, "{rgb:?}");
+        let lab = xyz.lab(&w.white());
+        assert!(lab.a > 40.0 && lab.b > 20.0, "{lab:?}");
     }
 }

@@ -9,12 +9,14 @@
 //! * [`axis`]: vertical axes, ticks and their labels, clipping of curves to a panel;
 //! * `render`: the layout and drawing of a [`Figure`] with plotters;
 //! * [`line_chart`]: the single-panel chart;
-//! * [`scan`]: the scan figure's curves and measured points from models and data files.
+//! * [`scan`]: the scan figure's curves and measured points from models and data files;
+//! * [`color`]: the colour figure of `polscat color --plot`.
 //!
 //! Images are made in memory (PNG drawn at twice the size and averaged down) and written
 //! by [`crate::io::write_atomically`], whole or not at all.
 
 pub mod axis;
+pub mod color;
 pub mod line_chart;
 pub mod panels;
 mod render;
