@@ -64,6 +64,18 @@ pub struct Table {
     columns: Vec<Vec<f64>>,
 }
 
+/// A table error's "row N" of CSV text (header row 1) as the inline table's "row N − 1".
+fn renumber_rows(message: &str) -> String {
+    let Some((before, after)) = message.split_once(": row ") else {
+        return message.to_string();
+    };
+    let digits: String = after.chars().take_while(char::is_ascii_digit).collect();
+    match digits.parse::<usize>() {
+        Ok(n) => format!("{before}: row {}{}", n - 1, &after[digits.len()..]),
+        Err(_) => message.to_string(),
+    }
+}
+
 impl Table {
     /// Reads a table: a header row whose first column is `wavelength`, then rows of
     /// numbers with strictly increasing wavelengths in µm.
@@ -147,6 +159,54 @@ impl Table {
             wavelengths,
             columns,
         })
+    }
+
+    /// A table written in the model file, `{ table = [[λ, v…], …] }`: rows of numbers, the
+    /// wavelength (µm, strictly increasing) first, then the value (`[λ, n]` or
+    /// `[λ, n, k]` for an index). It is named after `key` in errors.
+    ///
+    /// # Errors
+    /// A message naming the key and the row (1-based) when a row is malformed.
+    fn inline(rows: &[toml::Value], key: &str, columns: Columns) -> Result<Self, String> {
+        let file = format!("the inline table of {key}");
+        let mut text = String::new();
+        for (i, row) in rows.iter().enumerate() {
+            let cells: Option<Vec<f64>> = row
+                .as_array()
+                .map(|r| r.iter().map(number).collect::<Option<Vec<f64>>>())
+                .unwrap_or(None);
+            let Some(cells) = cells else {
+                return Err(format!(
+                    "{file}: row {}: expected an array of numbers [wavelength, value]",
+                    i + 1
+                ));
+            };
+            if i == 0 {
+                let header = match (columns, cells.len()) {
+                    (Columns::Index, 2) => "wavelength,n",
+                    (Columns::Index, 3) => "wavelength,n,k",
+                    (Columns::Index, _) => {
+                        return Err(format!(
+                            "{file}: rows are [wavelength, n] or [wavelength, n, k]"
+                        ))
+                    }
+                    (Columns::Scalar, 2) => "wavelength,value",
+                    (Columns::Scalar, _) => {
+                        return Err(format!("{file}: rows are [wavelength, value]"))
+                    }
+                };
+                text.push_str(header);
+                text.push('\n');
+            }
+            let line: Vec<String> = cells.iter().map(|x| format!("{x:e}")).collect();
+            text.push_str(&line.join(","));
+            text.push('\n');
+        }
+        if rows.is_empty() {
+            return Err(format!("{file}: the table has no rows"));
+        }
+        // Row numbers of the parsed text count the header as row 1; the inline rows from 1.
+        Table::parse(&text, &file).map_err(|m| renumber_rows(&m))
     }
 
     /// The file, as named in errors.
@@ -393,13 +453,16 @@ fn parse_spectrum(
     };
     match kind.as_str() {
         "table" => {
-            let toml::Value::String(file) = body else {
-                return Err(ValueError::new(
-                    key,
-                    "table must name a CSV file, e.g. { table = \"n.csv\" }",
-                ));
-            };
-            let table = Table::read(&files.resolve(file)).map_err(|m| ValueError::new(key, m))?;
+            let table = match body {
+                toml::Value::String(file) => Table::read(&files.resolve(file)),
+                toml::Value::Array(rows) => Table::inline(rows, key, columns),
+                _ => Err(
+                    "table must name a CSV file, e.g. { table = \"n.csv\" }, or list its \
+                     rows, e.g. { table = [[0.4, 0.9], [0.7, 0.95]] }"
+                        .to_string(),
+                ),
+            }
+            .map_err(|m| ValueError::new(key, m))?;
             let names: Vec<String> = table.names().to_vec();
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
             let leaf = key.rsplit('.').next().unwrap_or(key);

@@ -242,3 +242,53 @@ fn the_wavelength_must_be_a_positive_number_of_micrometres() {
         assert_eq!(e.key, "wavelength", "{bad}");
     }
 }
+
+#[test]
+fn an_inline_table_is_the_same_as_its_file() {
+    let dir = scratch(
+        "inline",
+        &[("albedo.csv", "wavelength,value\n0.4,0.2\n0.6,0.8\n0.7,0.9\n")],
+    );
+    let files = context(&dir);
+    let from_file = parse_scalar(&value("{ table = \"albedo.csv\" }"), "albedo", &files).unwrap();
+    let inline = parse_scalar(
+        &value("{ table = [[0.4, 0.2], [0.6, 0.8], [0.7, 0.9]] }"),
+        "albedo",
+        &FileContext::default(),
+    )
+    .unwrap();
+    for l in [0.4, 0.45, 0.6, 0.65, 0.7] {
+        assert_eq!(inline.at(l).unwrap(), from_file.at(l).unwrap(), "{l}");
+    }
+    // No extrapolation, and the error names the key's table.
+    let e = inline.value_at("albedo", 0.8).unwrap_err();
+    assert!(e.message.contains("inline table of albedo"), "{e}");
+    // An index: [λ, n] or [λ, n, k].
+    let (n, k) = parse_index(
+        &value("{ table = [[0.5, 1.5, 0.01], [0.6, 1.48, 0.0]] }"),
+        "n",
+        None,
+        "k",
+        &FileContext::default(),
+    )
+    .map(|i| (i.n, i.k))
+    .unwrap();
+    assert_eq!((n.at(0.55).unwrap(), k.at(0.5).unwrap()), (1.49, 0.01));
+}
+
+#[test]
+fn malformed_inline_tables_name_the_key_and_row() {
+    let files = FileContext::default();
+    for (text, needle) in [
+        ("{ table = [[0.5, 0.1], [0.4, 0.2]] }", "row 2"),
+        ("{ table = [[0.5, 0.1], [0.6]] }", "row 2"),
+        ("{ table = [[0.5, 0.1, 0.3]] }", "[wavelength, value]"),
+        ("{ table = [[0.5, \"a\"]] }", "row 1"),
+        ("{ table = [] }", "no rows"),
+        ("{ table = 3 }", "list its rows"),
+    ] {
+        let e = parse_scalar(&value(text), "albedo", &files).unwrap_err();
+        assert_eq!(e.key, "albedo", "{text}");
+        assert!(e.message.contains(needle), "{text}: {e}");
+    }
+}

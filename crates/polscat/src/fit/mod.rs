@@ -53,7 +53,7 @@ mod report;
 
 pub use job::{summary, FitJob, FitOutcome, FitRequest};
 pub use lm::{LeastSquares, LevenbergMarquardt, Minimum, Progress, Termination};
-pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath};
+pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath, Wavelengths};
 pub use report::{fit, Comparison, FitReport, FittedParameter, MONTE_CARLO_DIFFERENCE_STEP};
 
 use crate::config::{self, ConfigError};
@@ -267,7 +267,12 @@ impl ScanFit {
         if free.is_empty() {
             return Err(FitError::NothingFree);
         }
-        let (params, mut notes) = params::resolve(&table, free)?;
+        // The model file's wavelength (validated above), the one every row is fitted at.
+        let wavelength = table
+            .get("wavelength")
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+            .unwrap_or(crate::dispersion::DEFAULT_WAVELENGTH);
+        let (params, mut notes) = params::resolve(&table, model_origin, free, &[wavelength])?;
 
         let mut points = Vec::with_capacity(data.points.len());
         let mut unweighted = BTreeMap::new();
@@ -441,7 +446,7 @@ impl ScanFit {
     /// # Errors
     /// [`FitError::Config`] if `x` is outside the keys' ranges.
     pub fn model_at(&self, x: &[f64]) -> Result<Model, FitError> {
-        let t = params::apply(&self.table, &self.params, x);
+        let t = params::apply(&self.table, &self.params, x, None);
         Ok(config::model_from_table(&t, &self.model_origin)?)
     }
 

@@ -7,13 +7,21 @@ use crate::config::{self, ParamKind, Range, SLOPE_PARAMS};
 use std::fmt;
 use std::str::FromStr;
 
-/// A numeric key of a component: a top-level key such as `g`, or `slopes.rms`.
+/// A numeric key of a component: a top-level key such as `g`, `slopes.rms`, or a
+/// coefficient of a key's Cauchy dispersion such as `n.cauchy[1]`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ParamKey {
     /// A top-level numeric key of the component (`n`, `g`, `weight`, …).
     Key(String),
     /// The rms slope of the component's `slopes` table.
     SlopesRms,
+    /// Coefficient `index` (0-based: A, B, C) of the key's `{ cauchy = [A, B, C] }`.
+    Cauchy {
+        /// The dispersive key (`n`, `k`).
+        key: String,
+        /// Which coefficient.
+        index: usize,
+    },
 }
 
 impl fmt::Display for ParamKey {
@@ -21,37 +29,82 @@ impl fmt::Display for ParamKey {
         match self {
             ParamKey::Key(k) => f.write_str(k),
             ParamKey::SlopesRms => f.write_str("slopes.rms"),
+            ParamKey::Cauchy { key, index } => write!(f, "{key}.cauchy[{index}]"),
         }
     }
+}
+
+/// Which wavelengths a free parameter applies to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Wavelengths {
+    /// One value shared by every wavelength of the data (the default).
+    #[default]
+    Shared,
+    /// `PATH@each`: one value per distinct wavelength of the data.
+    Each,
 }
 
 /// Where a free parameter lives in a model file (CONTRACT.md, `polscat fit`):
 /// `component[I].KEY` (0-based, file order), `component[I].slopes.rms`, or a bare `KEY`
 /// (or `slopes.rms`) meaning that key of every component that has it, tied to one value.
+/// `KEY.cauchy[J]` names coefficient `J` of a key written `{ cauchy = [...] }`, and a
+/// trailing `@each` frees one value per wavelength of the data.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ParamPath {
     /// The component index, or `None` for a key tied across components.
     pub component: Option<usize>,
     /// The key.
     pub key: ParamKey,
+    /// Whether one value serves every wavelength or each has its own.
+    pub wavelengths: Wavelengths,
 }
 
 impl fmt::Display for ParamPath {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.component {
-            Some(i) => write!(f, "component[{i}].{}", self.key),
-            None => write!(f, "{}", self.key),
+            Some(i) => write!(f, "component[{i}].{}", self.key)?,
+            None => write!(f, "{}", self.key)?,
         }
+        if self.wavelengths == Wavelengths::Each {
+            f.write_str("@each")?;
+        }
+        Ok(())
     }
+}
+
+/// `KEY.cauchy[J]`, if `text` is one.
+fn cauchy_key(text: &str) -> Option<Result<ParamKey, &'static str>> {
+    let (key, rest) = text.split_once(".cauchy[")?;
+    let index = rest.strip_suffix(']').and_then(|i| i.trim().parse::<usize>().ok());
+    Some(match index {
+        Some(index) if index < 3 && is_key(key) => Ok(ParamKey::Cauchy {
+            key: key.to_string(),
+            index,
+        }),
+        Some(_) if is_key(key) => Err("a Cauchy dispersion has coefficients [0], [1], [2] (A, B, C)"),
+        _ => Err("expected KEY.cauchy[J], J the 0-based coefficient"),
+    })
+}
+
+fn is_key(k: &str) -> bool {
+    !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
 impl FromStr for ParamPath {
     type Err = FitError;
     fn from_str(text: &str) -> Result<Self, FitError> {
-        let t = text.trim();
         let bad = |message: &str| FitError::Path {
             path: text.to_string(),
             message: message.to_string(),
+        };
+        let (t, wavelengths) = match text.trim().split_once('@') {
+            None => (text.trim(), Wavelengths::Shared),
+            Some((t, "each")) => (t, Wavelengths::Each),
+            Some(_) => {
+                return Err(bad(
+                    "after '@' comes 'each' (one value per wavelength of the data)",
+                ))
+            }
         };
         let (component, rest) = if let Some(after) = t.strip_prefix("component[") {
             let close = after
@@ -70,6 +123,9 @@ impl FromStr for ParamPath {
         let key = match rest {
             "slopes.rms" => ParamKey::SlopesRms,
             "" => return Err(bad("no key after the component")),
+            k if cauchy_key(k).is_some() => cauchy_key(k)
+                .expect("checked")
+                .map_err(bad)?,
             k if k.starts_with("slopes.") => {
                 return Err(bad(
                     "only slopes.rms can be fitted (the distribution is a name)",
@@ -80,7 +136,11 @@ impl FromStr for ParamPath {
             }
             _ => return Err(bad("expected component[I].KEY or a bare KEY")),
         };
-        Ok(ParamPath { component, key })
+        Ok(ParamPath {
+            component,
+            key,
+            wavelengths,
+        })
     }
 }
 
@@ -153,12 +213,25 @@ pub struct FreeParameter {
     pub upper: f64,
     /// The starting value, from the model file (or the key's default), inside the box.
     pub start: f64,
+    /// The one wavelength (µm) whose model the value is written into, for a parameter of
+    /// `PATH@each`; `None`: every wavelength's.
+    pub wavelength: Option<f64>,
 }
 
 /// The numeric range of `key` for a component of `type_name`, or why it cannot be fitted.
 fn key_range(type_name: &str, key: &ParamKey) -> Result<Range, String> {
     let spec = config::component_spec(type_name)
         .ok_or_else(|| format!("unknown component type \"{type_name}\""))?;
+    if let ParamKey::Cauchy { key: k, index } = key {
+        let own = key_range(type_name, &ParamKey::Key(k.clone()))?;
+        // A is the value at long wavelengths, in the key's range; B and C (µm², µm⁴) only
+        // finite: the model built at each wavelength checks the key's value there.
+        return Ok(if *index == 0 {
+            own
+        } else {
+            Range::new(-1e6, false, 1e6, false)
+        });
+    }
     let kind = match key {
         ParamKey::SlopesRms => {
             if spec.param("slopes").is_none() {
@@ -170,6 +243,7 @@ fn key_range(type_name: &str, key: &ParamKey) -> Result<Range, String> {
                 .expect("slopes has rms")
                 .kind
         }
+        ParamKey::Cauchy { .. } => unreachable!("handled above"),
         ParamKey::Key(k) => match spec.param(k) {
             Some(p) => p.kind,
             None => {
@@ -247,6 +321,11 @@ fn current_value(component: &toml::Table, type_name: &str, key: &ParamKey) -> Op
             .get("slopes")
             .and_then(|s| s.get("rms"))
             .and_then(as_f64),
+        ParamKey::Cauchy { key: k, index } => component
+            .get(k)
+            .and_then(|v| v.get("cauchy"))
+            .and_then(|c| c.get(*index))
+            .and_then(as_f64),
         ParamKey::Key(k) => match component.get(k) {
             Some(v) => as_f64(v),
             None => match config::component_spec(type_name)?.param(k)?.default {
@@ -257,18 +336,38 @@ fn current_value(component: &toml::Table, type_name: &str, key: &ParamKey) -> Op
     }
 }
 
+/// The value of a key at wavelength `lambda` (µm) when the file gives it as a dispersion
+/// or table (`None` if it is not one, or cannot be evaluated there).
+fn value_at(
+    component: &toml::Table,
+    key: &ParamKey,
+    lambda: f64,
+    files: &crate::dispersion::FileContext,
+) -> Option<f64> {
+    let ParamKey::Key(k) = key else { return None };
+    let v = component.get(k)?;
+    crate::dispersion::parse_scalar(v, k, files).ok()?.at(lambda).ok()
+}
+
 /// Resolves the free parameters against a model table (already validated by
-/// [`config::model_from_table`]): finds the keys each path names, checks bounds against
-/// the keys' ranges, and takes starting values from the table. Returns notes (e.g. a tied
-/// key whose components start from different values) beside the parameters.
+/// [`config::model_from_table`]) for a data set at the distinct `wavelengths` (µm; its
+/// rows' or the model's one): finds the keys each path names, checks bounds against the
+/// keys' ranges, and takes starting values from the table (for `PATH@each`, the file's
+/// value at each wavelength when it is a table or dispersion); a `PATH@each` becomes one
+/// parameter per wavelength, reported as `PATH@λ`. Tables are found relative to the
+/// directory of `origin`. Returns notes (e.g. a tied key whose components start from
+/// different values) beside the parameters.
 ///
 /// # Errors
 /// [`FitError::Path`] for a path naming no parameter (or one named twice),
 /// [`FitError::Bound`] for a bound outside the key's valid range.
 pub fn resolve(
     table: &toml::Table,
+    origin: &str,
     specs: &[FreeSpec],
+    wavelengths: &[f64],
 ) -> Result<(Vec<FreeParameter>, Vec<String>), FitError> {
+    let files = crate::dispersion::FileContext::of_model_file(std::path::Path::new(origin));
     let components = component_tables(table);
     fn type_of(c: &toml::Table) -> &str {
         c.get("type").and_then(|t| t.as_str()).unwrap_or("")
@@ -360,38 +459,98 @@ pub fn resolve(
                 message: format!("the box [{lower}, {upper}] is empty"),
             });
         }
-        let first = *starts
-            .first()
-            .ok_or_else(|| bad_path("the model file has no value for it".into()))?;
-        if starts.iter().any(|&s| s != first) {
-            notes.push(format!(
-                "{path}: the tied components start from different values ({}); the fit starts all from {first}",
-                starts.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")
+        if spec.path.wavelengths == Wavelengths::Each
+            && matches!(spec.path.key, ParamKey::Cauchy { .. })
+        {
+            return Err(bad_path(
+                "a dispersion's coefficient serves every wavelength; free it without @each"
+                    .into(),
             ));
         }
-        let start = first.clamp(lower, upper);
-        if start != first {
-            notes.push(format!(
-                "{path}: the starting value {first} is outside the bounds [{lower}, {upper}]; the fit starts from {start}"
-            ));
+        let lambdas: Vec<Option<f64>> = match spec.path.wavelengths {
+            Wavelengths::Shared => vec![None],
+            Wavelengths::Each => wavelengths.iter().map(|&w| Some(w)).collect(),
+        };
+        let base = spec.path.to_string();
+        let base = base.strip_suffix("@each").unwrap_or(&base);
+        for lambda in lambdas {
+            let path = match lambda {
+                Some(w) => format!("{base}@{w}"),
+                None => path.clone(),
+            };
+            // A key written as a table or dispersion starts, per wavelength, from its value
+            // there.
+            let here: Vec<f64> = match lambda {
+                Some(w) if starts.len() < targets.len() => targets
+                    .iter()
+                    .filter_map(|(i, key)| {
+                        let c = components[*i];
+                        current_value(c, type_of(c), key).or_else(|| value_at(c, key, w, &files))
+                    })
+                    .collect(),
+                _ => starts.clone(),
+            };
+            let first = *here.first().ok_or_else(|| FitError::Path {
+                path: path.clone(),
+                message: "the model file has no number for it (a table or dispersion can \
+                          be freed per wavelength, with @each)"
+                    .into(),
+            })?;
+            if here.iter().any(|&s| s != first) {
+                notes.push(format!(
+                    "{path}: the tied components start from different values ({}); the fit starts all from {first}",
+                    here.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")
+                ));
+            }
+            let start = first.clamp(lower, upper);
+            if start != first {
+                notes.push(format!(
+                    "{path}: the starting value {first} is outside the bounds [{lower}, {upper}]; the fit starts from {start}"
+                ));
+            }
+            params.push(FreeParameter {
+                path,
+                targets: targets.clone(),
+                range,
+                lower,
+                upper,
+                start,
+                wavelength: lambda,
+            });
         }
-        params.push(FreeParameter {
-            path,
-            targets,
-            range,
-            lower,
-            upper,
-            start,
-        });
     }
     Ok((params, notes))
 }
 
-/// Writes parameter values into a copy of the model table.
-pub fn apply(table: &toml::Table, params: &[FreeParameter], values: &[f64]) -> toml::Table {
+/// Whether a parameter's value goes into the model built at `lambda` (µm; `None`: a
+/// model at one wavelength, which takes every parameter).
+fn applies_at(p: &FreeParameter, lambda: Option<f64>) -> bool {
+    match (p.wavelength, lambda) {
+        (Some(w), Some(l)) => same_wavelength(w, l),
+        _ => true,
+    }
+}
+
+/// Whether two wavelengths (µm) are the same one of a data file (to 1e-9 relative).
+pub fn same_wavelength(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+}
+
+/// Writes parameter values into a copy of the model table for the model built at
+/// wavelength `lambda` (µm): the shared parameters and those of that wavelength
+/// (`None`: every parameter, for a fit at one wavelength).
+pub fn apply(
+    table: &toml::Table,
+    params: &[FreeParameter],
+    values: &[f64],
+    lambda: Option<f64>,
+) -> toml::Table {
     let mut t = table.clone();
     if let Some(toml::Value::Array(list)) = t.get_mut("component") {
         for (p, &x) in params.iter().zip(values) {
+            if !applies_at(p, lambda) {
+                continue;
+            }
             for (i, key) in &p.targets {
                 let Some(toml::Value::Table(c)) = list.get_mut(*i) else {
                     continue;
@@ -403,6 +562,15 @@ pub fn apply(table: &toml::Table, params: &[FreeParameter], values: &[f64]) -> t
                     ParamKey::SlopesRms => {
                         if let Some(toml::Value::Table(s)) = c.get_mut("slopes") {
                             s.insert("rms".into(), toml::Value::Float(x));
+                        }
+                    }
+                    ParamKey::Cauchy { key, index } => {
+                        let slot = c
+                            .get_mut(key)
+                            .and_then(|v| v.get_mut("cauchy"))
+                            .and_then(|a| a.get_mut(*index));
+                        if let Some(v) = slot {
+                            *v = toml::Value::Float(x);
                         }
                     }
                 }
@@ -423,7 +591,9 @@ fn tidy(x: f64) -> f64 {
 
 /// The model-file text with the parameters set to `values`, every comment, blank line and
 /// the layout of the original kept (a key absent from the file, such as a default
-/// `weight`, is added to its component).
+/// `weight`, is added to its component). A key freed per wavelength (`PATH@each`) becomes
+/// the inline table `{ table = [[λ, value], …] }` of its fitted values, linearly
+/// interpolated between the data's wavelengths.
 ///
 /// # Errors
 /// [`FitError::Edit`] when the text is not TOML or lacks a component the parameters name.
@@ -437,31 +607,73 @@ pub fn edit_model_text(
             .map_err(|e: toml_edit::TomlError| FitError::Edit {
                 message: e.to_string(),
             })?;
+    // The per-wavelength values of each (component, key), in wavelength order.
+    let mut spectra: Vec<((usize, ParamKey), Vec<(f64, f64)>)> = Vec::new();
     for (p, &x) in params.iter().zip(values) {
         let x = tidy(x);
         for (i, key) in &p.targets {
-            let missing = || FitError::Edit {
-                message: format!("component[{i}] is not in the model text"),
-            };
-            let component = doc
-                .get_mut("component")
-                .and_then(|c| c.get_mut(*i))
-                .ok_or_else(missing)?;
-            let slot = match key {
-                ParamKey::Key(k) => &mut component[k.as_str()],
-                ParamKey::SlopesRms => &mut component["slopes"]["rms"],
-            };
-            match slot.as_value_mut() {
-                Some(v) => {
-                    let decor = v.decor().clone();
-                    *v = toml_edit::Value::from(x);
-                    *v.decor_mut() = decor;
+            if let Some(w) = p.wavelength {
+                let target = (*i, key.clone());
+                match spectra.iter_mut().find(|(t, _)| *t == target) {
+                    Some((_, nodes)) => nodes.push((w, x)),
+                    None => spectra.push((target, vec![(w, x)])),
                 }
-                None => *slot = toml_edit::value(x),
+                continue;
             }
+            set_value(&mut doc, *i, key, toml_edit::Value::from(x))?;
         }
     }
+    for ((i, key), mut nodes) in spectra {
+        nodes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut rows = toml_edit::Array::new();
+        for (w, x) in nodes {
+            let mut row = toml_edit::Array::new();
+            row.push(w);
+            row.push(x);
+            rows.push(row);
+        }
+        let mut form = toml_edit::InlineTable::new();
+        form.insert("table", toml_edit::Value::Array(rows));
+        set_value(&mut doc, i, &key, toml_edit::Value::InlineTable(form))?;
+    }
     Ok(doc.to_string())
+}
+
+/// Sets `key` of component `i` in the document to `value`, keeping the old value's
+/// comments and spacing.
+fn set_value(
+    doc: &mut toml_edit::DocumentMut,
+    i: usize,
+    key: &ParamKey,
+    value: toml_edit::Value,
+) -> Result<(), FitError> {
+    let missing = || FitError::Edit {
+        message: format!("component[{i}] is not in the model text"),
+    };
+    let component = doc
+        .get_mut("component")
+        .and_then(|c| c.get_mut(i))
+        .ok_or_else(missing)?;
+    let slot = match key {
+        ParamKey::Key(k) => &mut component[k.as_str()],
+        ParamKey::SlopesRms => &mut component["slopes"]["rms"],
+        ParamKey::Cauchy { key, index } => component
+            .get_mut(key.as_str())
+            .and_then(|v| v.get_mut("cauchy"))
+            .and_then(|a| a.get_mut(*index))
+            .ok_or_else(|| FitError::Edit {
+                message: format!("component[{i}].{key} has no cauchy coefficient [{index}]"),
+            })?,
+    };
+    match slot.as_value_mut() {
+        Some(v) => {
+            let decor = v.decor().clone();
+            *v = value;
+            *v.decor_mut() = decor;
+        }
+        None => *slot = toml_edit::Item::Value(value),
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -494,7 +706,7 @@ reflectance = 0.05
 
     fn free(text: &str) -> Result<Vec<FreeParameter>, FitError> {
         let specs: Result<Vec<FreeSpec>, _> = text.split(' ').map(str::parse).collect();
-        resolve(&table(), &specs?).map(|(p, _)| p)
+        resolve(&table(), "red.toml", &specs?, &[0.633]).map(|(p, _)| p)
     }
 
     #[test]
@@ -553,9 +765,9 @@ reflectance = 0.05
         let table: toml::Table = text.parse().unwrap();
         crate::config::model_from_table(&table, "red").unwrap();
         let spec = |t: &str| vec![t.parse::<FreeSpec>().unwrap()];
-        let (p, _) = resolve(&table, &spec("g")).unwrap();
+        let (p, _) = resolve(&table, "red.toml", &spec("g"), &[0.633]).unwrap();
         assert_eq!(p[0].targets.iter().map(|t| t.0).collect::<Vec<_>>(), [1]);
-        let e = resolve(&table, &spec("component[3].g"))
+        let e = resolve(&table, "red.toml", &spec("component[3].g"), &[0.633])
             .unwrap_err()
             .to_string();
         assert!(e.contains("rayleigh") && e.contains("component[3]"), "{e}");
@@ -593,5 +805,94 @@ reflectance = 0.05
         let changed = RED.lines().zip(out.lines()).filter(|(a, b)| a != b).count();
         assert_eq!(changed, 2);
         assert_eq!(out.lines().count(), RED.lines().count() + 1);
+    }
+
+    const DISPERSIVE: &str = r#"wavelength = 0.5
+[[component]]
+type = "facet"
+n = { cauchy = [1.45, 0.004] }   # binder
+slopes = { distribution = "gaussian", rms = 0.05 }
+
+[[component]]
+type = "lambertian"
+reflectance = 0.5
+"#;
+
+    fn dispersive(text: &str, wavelengths: &[f64]) -> Result<Vec<FreeParameter>, FitError> {
+        let table: toml::Table = DISPERSIVE.parse().unwrap();
+        let specs: Result<Vec<FreeSpec>, _> = text.split(' ').map(str::parse).collect();
+        resolve(&table, "d.toml", &specs?, wavelengths).map(|(p, _)| p)
+    }
+
+    #[test]
+    fn a_cauchy_coefficient_is_a_free_parameter_of_every_wavelength() {
+        let p = dispersive("n.cauchy[0] component[0].n.cauchy[1]=-0.1:0.1", &[0.5, 0.6]).unwrap();
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[0].path, "n.cauchy[0]");
+        assert_eq!((p[0].start, p[1].start), (1.45, 0.004));
+        assert_eq!((p[1].lower, p[1].upper), (-0.1, 0.1));
+        assert!(p.iter().all(|q| q.wavelength.is_none()));
+        let table: toml::Table = DISPERSIVE.parse().unwrap();
+        let t = apply(&table, &p, &[1.5, 0.01], Some(0.6));
+        let n = &t["component"][0]["n"]["cauchy"];
+        assert_eq!((n[0].as_float(), n[1].as_float()), (Some(1.5), Some(0.01)));
+        let out = edit_model_text(DISPERSIVE, &p, &[1.5, 0.01]).unwrap();
+        assert!(out.contains("n = { cauchy = [1.5, 0.01] }   # binder"), "{out}");
+        crate::config::parse_model(&out, "fitted").unwrap();
+    }
+
+    #[test]
+    fn a_key_freed_at_each_wavelength_is_one_parameter_per_wavelength() {
+        let p = dispersive("reflectance@each slopes.rms", &[0.45, 0.6]).unwrap();
+        let paths: Vec<&str> = p.iter().map(|q| q.path.as_str()).collect();
+        assert_eq!(paths, ["reflectance@0.45", "reflectance@0.6", "slopes.rms"]);
+        assert_eq!(
+            p.iter().map(|q| q.wavelength).collect::<Vec<_>>(),
+            [Some(0.45), Some(0.6), None]
+        );
+        // Each wavelength's model gets its own value, and the shared ones.
+        let table: toml::Table = DISPERSIVE.parse().unwrap();
+        for (lambda, rho) in [(0.45, 0.2), (0.6, 0.7)] {
+            let t = apply(&table, &p, &[0.2, 0.7, 0.1], Some(lambda));
+            assert_eq!(t["component"][1]["reflectance"].as_float(), Some(rho));
+            assert_eq!(t["component"][0]["slopes"]["rms"].as_float(), Some(0.1));
+        }
+        // The fitted file holds the values as a table over the data's wavelengths.
+        let out = edit_model_text(DISPERSIVE, &p, &[0.2, 0.7, 0.1]).unwrap();
+        assert!(
+            out.contains("reflectance = { table = [[0.45, 0.2], [0.6, 0.7]] }"),
+            "{out}"
+        );
+        let fitted: toml::Table = out.parse().unwrap();
+        let rho = crate::dispersion::parse_scalar(
+            &fitted["component"][1]["reflectance"],
+            "reflectance",
+            &crate::dispersion::FileContext::default(),
+        )
+        .unwrap();
+        assert_eq!((rho.at(0.45).unwrap(), rho.at(0.6).unwrap()), (0.2, 0.7));
+        // A table-valued key starts, at each wavelength, from its value there.
+        let table: toml::Table = out.parse().unwrap();
+        let spec = vec!["reflectance@each".parse::<FreeSpec>().unwrap()];
+        let (p, _) = resolve(&table, "d.toml", &spec, &[0.45, 0.5, 0.6]).unwrap();
+        let starts: Vec<f64> = p.iter().map(|q| q.start).collect();
+        let between = 0.2 + (0.5 - 0.45) / (0.6 - 0.45) * (0.7 - 0.2);
+        assert_eq!((starts[0], starts[2]), (0.2, 0.7));
+        assert!((starts[1] - between).abs() < 1e-12, "{starts:?}");
+    }
+
+    #[test]
+    fn per_wavelength_and_coefficient_paths_are_checked() {
+        for (text, needle) in [
+            ("n.cauchy[0]@each", "without @each"),
+            ("n.cauchy[3]", "[0], [1], [2]"),
+            ("n.cauchy[x]", "KEY.cauchy[J]"),
+            ("reflectance@0.5", "'each'"),
+            ("reflectance@each component[1].reflectance", "already free"),
+            ("n", "no number"),
+        ] {
+            let e = dispersive(text, &[0.5]).unwrap_err().to_string();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
     }
 }
