@@ -2,7 +2,9 @@
 //! model files.
 
 use crate::io::write_stdout;
-use polscat::config::{ComponentSpec, Default, ParamKind, ParamSpec, COMPONENTS, SLOPE_PARAMS};
+use polscat::config::{
+    ComponentSpec, Default, Dispersion, ParamKind, ParamSpec, COMPONENTS, SLOPE_PARAMS,
+};
 
 /// Output format of `polscat models`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,7 +28,13 @@ pub struct ModelsArgs {
 
 fn values(p: &ParamSpec) -> String {
     match p.kind {
-        ParamKind::Number(r) => r.describe(p.key),
+        ParamKind::Number(r) => match p.dispersion.forms() {
+            Some(forms) => format!(
+                "{}, at the model's wavelength; a number or a dispersion: {forms}",
+                r.describe(p.key)
+            ),
+            None => r.describe(p.key),
+        },
         ParamKind::Integer(r) => format!("whole number, {}", r.describe(p.key)),
         ParamKind::Choice(c) => c
             .iter()
@@ -51,14 +59,25 @@ fn json_str(s: &str) -> String {
     serde_json::to_string(s).expect("strings serialize")
 }
 
+/// The kind of wavelength dependence a key accepts, for programs (`null`: a number only).
+fn dispersion_json(p: &ParamSpec) -> &'static str {
+    match p.dispersion {
+        Dispersion::None => "null",
+        Dispersion::Index => "\"index\"",
+        Dispersion::Extinction => "\"extinction\"",
+        Dispersion::Scalar => "\"scalar\"",
+    }
+}
+
 fn param_json(p: &ParamSpec) -> String {
     format!(
-        "{{\"key\": {}, \"doc\": {}, \"unit\": {}, \"values\": {}, \"default\": {}}}",
+        "{{\"key\": {}, \"doc\": {}, \"unit\": {}, \"values\": {}, \"default\": {}, \"dispersion\": {}}}",
         json_str(p.key),
         json_str(p.doc),
         json_str(p.unit),
         json_str(&values(p)),
-        json_str(&default(p))
+        json_str(&default(p)),
+        dispersion_json(p)
     )
 }
 
@@ -134,7 +153,7 @@ pub fn run(a: ModelsArgs) -> anyhow::Result<()> {
     );
     push_line!(
         out,
-        "A model file may set mode = \"reflection\" (default) or \"transmission\".\n"
+        "A model file may set mode = \"reflection\" (default) or \"transmission\", and\nwavelength = UM (vacuum wavelength, default 0.633); keys listed with \"a dispersion\"\nare evaluated at that wavelength.\n"
     );
     for c in COMPONENTS {
         let modes: Vec<&str> = c.modes.iter().map(|m| m.name()).collect();

@@ -367,6 +367,31 @@ fn models_lists_every_component_type_and_key() {
 }
 
 #[test]
+fn models_say_that_indices_reflectances_and_albedos_may_vary_with_wavelength() {
+    let out = polscat(&["models", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    for c in v["components"].as_array().unwrap() {
+        for p in c["params"].as_array().unwrap() {
+            let key = p["key"].as_str().unwrap();
+            let dispersive = ["n", "k", "reflectance", "albedo", "substrate"].contains(&key);
+            assert_eq!(
+                p["dispersion"].is_string(),
+                dispersive,
+                "{}.{key}: {}",
+                c["type"],
+                p["dispersion"]
+            );
+            assert_eq!(
+                p["values"].as_str().unwrap().contains("dispersion"),
+                dispersive
+            );
+        }
+    }
+    let text = String::from_utf8(polscat(&["models"]).stdout).unwrap();
+    assert!(text.contains("a number or a dispersion: { table = \"f.csv\" } (wavelength,n"));
+}
+
+#[test]
 fn models_as_csv_has_one_record_per_parameter_of_every_component_type() {
     let out = polscat(&["models", "--format", "csv"]);
     assert!(out.status.success());
@@ -392,6 +417,27 @@ fn models_as_csv_has_one_record_per_parameter_of_every_component_type() {
     // A parameter's modes are its component's; the facet is the one that transmits.
     let facet = records.iter().find(|r| &r[0] == "facet").unwrap();
     assert_eq!(&facet[1], "reflection transmission");
+}
+
+#[test]
+fn a_wavelength_outside_an_index_table_fails_naming_the_file_with_nothing_on_stdout() {
+    let (dir, model) = file(
+        "paint.toml",
+        "wavelength = 0.9\n[[component]]\ntype = \"facet\"\nn = { table = \"binder.csv\" }\n\
+         slopes = { distribution = \"gaussian\", rms = 0.2 }\n",
+    );
+    std::fs::write(
+        dir.path().join("binder.csv"),
+        "wavelength,n\n0.4,1.52\n0.7,1.50\n",
+    )
+    .unwrap();
+    let out = polscat(&["eval", &model, "--incidence", "10", "--scan", "0:10:5"]);
+    assert!(!out.status.success());
+    assert!(out.stdout.is_empty());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    for needle in ["component[0] (facet)", "key 'n'", "binder.csv"] {
+        assert!(stderr.contains(needle), "{needle}: {stderr}");
+    }
 }
 
 #[test]

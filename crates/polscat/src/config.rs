@@ -21,7 +21,9 @@ mod reader;
 pub mod spec;
 
 pub use reader::Params;
-pub use spec::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Range, SLOPE_PARAMS};
+pub use spec::{
+    ComponentSpec, Default, Dispersion, ParamError, ParamKind, ParamSpec, Range, SLOPE_PARAMS,
+};
 
 /// Every component type a model file may use, in the order `polscat models` lists them:
 /// the registry. Each type's spec lives in its own source file (`model/*.rs`) beside the

@@ -1,8 +1,13 @@
 //! The keys of one `[[component]]` table, read against the type's [`ComponentSpec`].
 
-use super::spec::{range::SLOPE_RMS, ComponentSpec, Default, ParamError, ParamKind, ParamSpec};
+use super::spec::{
+    range::SLOPE_RMS, ComponentSpec, Default, Dispersion, ParamError, ParamKind, ParamSpec,
+};
 use super::{quoted, SLOPE_PARAMS};
-use crate::dispersion::{films_at, parse_films, FileContext, ValueError, DEFAULT_WAVELENGTH};
+use crate::dispersion::{
+    films_at, parse_films, parse_index, parse_scalar, FileContext, Spectrum, ValueError,
+    DEFAULT_WAVELENGTH,
+};
 use crate::geometry::Mode;
 use crate::phase::{HenyeyGreenstein, PhaseFunction, PhaseKind};
 use crate::polar::Film;
@@ -116,15 +121,29 @@ impl<'a> Params<'a> {
     }
 
     /// The numeric parameter `key` (a number, or a whole number for
-    /// [`ParamKind::Integer`]), or its default.
+    /// [`ParamKind::Integer`]), or its default. A key whose spec is dispersive
+    /// ([`Dispersion`]) may also be a function of wavelength; it is evaluated at the
+    /// model's wavelength.
     ///
     /// # Errors
-    /// [`ParamError`] when it is missing and required, not a number, or out of range.
+    /// [`ParamError`] when it is missing and required, not a number, or out of range (at
+    /// the model's wavelength), or when the wavelength lies outside its table (naming the
+    /// file).
     pub fn number(&self, key: &str) -> Result<f64, ParamError> {
         let spec = self.spec(key);
         let (ParamKind::Number(range) | ParamKind::Integer(range)) = spec.kind else {
             panic!("{key} is not numeric in the spec")
         };
+        if let Some(spectrum) = self.spectrum(spec)? {
+            let x = spectrum.value_at(key, self.wavelength)?;
+            return spec.check(x).map_err(|e| ParamError {
+                message: format!(
+                    "{} at the wavelength {} µm of {spectrum}",
+                    e.message, self.wavelength
+                ),
+                ..e
+            });
+        }
         let x = match (self.table.get(key), spec.default) {
             (None, Default::Number(d)) => return Ok(d),
             (None, _) => {
@@ -145,6 +164,39 @@ impl<'a> Params<'a> {
             }
         };
         spec.check(x)
+    }
+
+    /// The function of wavelength a dispersive key is given as, when it is not a plain
+    /// number: its own form, or for an extinction coefficient `k` left out, the `k` column
+    /// of the table of `n`.
+    fn spectrum(&self, spec: &ParamSpec) -> Result<Option<Spectrum>, ValueError> {
+        let value = self.table.get(spec.key);
+        let is_form = |v: Option<&toml::Value>| matches!(v, Some(toml::Value::Table(_)));
+        match spec.dispersion {
+            Dispersion::None => Ok(None),
+            Dispersion::Index if is_form(value) => {
+                let v = value.expect("a form is a value");
+                Ok(Some(parse_index(v, spec.key, None, "k", &self.files)?.n))
+            }
+            Dispersion::Scalar if is_form(value) => {
+                let v = value.expect("a form is a value");
+                Ok(Some(parse_scalar(v, spec.key, &self.files)?))
+            }
+            Dispersion::Extinction => {
+                let n = self.table.get("n");
+                match (n, value) {
+                    (Some(n), _) if is_form(Some(n)) => {
+                        let index = parse_index(n, "n", value, spec.key, &self.files)?;
+                        Ok((value.is_some() || !index.k.is_constant()).then_some(index.k))
+                    }
+                    (_, Some(v)) if is_form(value) => {
+                        Ok(Some(parse_scalar(v, spec.key, &self.files)?))
+                    }
+                    _ => Ok(None),
+                }
+            }
+            Dispersion::Index | Dispersion::Scalar => Ok(None),
+        }
     }
 
     /// The name parameter `key` (one of its spec's choices), or its default.

@@ -119,6 +119,41 @@ pub enum ParamKind {
     Films,
 }
 
+/// Whether a numeric parameter may be given as a function of the vacuum wavelength
+/// (THEORY.md Sec. 14; the forms of [`crate::dispersion`]), evaluated at the model's
+/// wavelength when the model is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dispersion {
+    /// A number only.
+    None,
+    /// The real part `n` of a refractive index: a number, `{ table }` (columns
+    /// `wavelength,n` or `wavelength,n,k`), `{ cauchy }` or `{ sellmeier }`.
+    Index,
+    /// The extinction coefficient `k` beside the key `n`: a number or a dispersion of its
+    /// own, or, when absent, the `k` column of `n`'s table.
+    Extinction,
+    /// A colour-dependent scalar (a reflectance or an albedo): a number or
+    /// `{ table }` with columns `wavelength,value`.
+    Scalar,
+}
+
+impl Dispersion {
+    /// The forms a key of this kind accepts besides a number, as `polscat models` lists
+    /// them (`None` for a number only).
+    pub fn forms(self) -> Option<&'static str> {
+        match self {
+            Dispersion::None => None,
+            Dispersion::Index => Some(
+                "{ table = \"f.csv\" } (wavelength,n or wavelength,n,k), { cauchy = [A, B, C] }, { sellmeier = { B = [...], C = [...] } }",
+            ),
+            Dispersion::Extinction => Some(
+                "{ table = \"f.csv\" } (wavelength,value), { cauchy = [...] }, { sellmeier = {...} }; absent: the k column of n's table",
+            ),
+            Dispersion::Scalar => Some("{ table = \"f.csv\" } (wavelength,value)"),
+        }
+    }
+}
+
 /// The default of a parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Default {
@@ -145,6 +180,8 @@ pub struct ParamSpec {
     pub kind: ParamKind,
     /// Its default.
     pub default: Default,
+    /// Whether it may vary with wavelength.
+    pub dispersion: Dispersion,
 }
 
 impl ParamSpec {
@@ -162,7 +199,13 @@ impl ParamSpec {
             unit,
             kind,
             default,
+            dispersion: Dispersion::None,
         }
+    }
+
+    /// The same parameter accepting the wavelength-dependent forms of `dispersion`.
+    pub const fn dispersive(self, dispersion: Dispersion) -> Self {
+        ParamSpec { dispersion, ..self }
     }
 
     /// The same parameter under another description (a shared spec reused with the
@@ -251,8 +294,10 @@ impl ComponentSpec {
 /// The parameter specs several component types share. A type may reuse one under its own
 /// description with [`ParamSpec::with_doc`].
 pub mod shared {
-    use super::range::{ASYMMETRY, INDEX, MULTIPLIER, SAMPLE_COUNT, SEED as SEEDS, UNIT};
-    use super::{Default, ParamKind, ParamSpec};
+    use super::range::{
+        ASYMMETRY, EXTINCTION, INDEX, MULTIPLIER, SAMPLE_COUNT, SEED as SEEDS, UNIT,
+    };
+    use super::{Default, Dispersion, ParamKind, ParamSpec};
 
     /// `weight`: the multiplier of the component in the incoherent sum (every type).
     pub const WEIGHT: ParamSpec = ParamSpec::new(
@@ -269,7 +314,17 @@ pub mod shared {
         "",
         ParamKind::Number(INDEX),
         Default::Required,
-    );
+    )
+    .dispersive(Dispersion::Index);
+    /// `k`: the extinction coefficient beside `n`.
+    pub const K: ParamSpec = ParamSpec::new(
+        "k",
+        "extinction coefficient",
+        "",
+        ParamKind::Number(EXTINCTION),
+        Default::Number(0.0),
+    )
+    .dispersive(Dispersion::Extinction);
     /// `slopes`: the slope distribution of the exposed surface.
     pub const SLOPES: ParamSpec = ParamSpec::new(
         "slopes",
@@ -301,7 +356,8 @@ pub mod shared {
         "",
         ParamKind::Number(UNIT),
         Default::Number(1.0),
-    );
+    )
+    .dispersive(Dispersion::Scalar);
     /// `films`: thin films on the binder (THEORY.md Sec. 14).
     pub const FILMS: ParamSpec = ParamSpec::new(
         "films",

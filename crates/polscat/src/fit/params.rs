@@ -257,6 +257,20 @@ fn current_value(component: &toml::Table, type_name: &str, key: &ParamKey) -> Op
     }
 }
 
+/// Why `key` of component `index` cannot be fitted when the model file gives it as a
+/// function of wavelength (a fit varies one number).
+fn dispersion_of(component: &toml::Table, index: usize, key: &ParamKey) -> Option<String> {
+    match key {
+        ParamKey::Key(k) => match component.get(k) {
+            Some(v @ toml::Value::Table(_)) => Some(format!(
+                "component[{index}].{k} is a dispersion ({v}), a function of wavelength; only a key given as a number can be fitted"
+            )),
+            _ => None,
+        },
+        ParamKey::SlopesRms => None,
+    }
+}
+
 /// Resolves the free parameters against a model table (already validated by
 /// [`config::model_from_table`]): finds the keys each path names, checks bounds against
 /// the keys' ranges, and takes starting values from the table. Returns notes (e.g. a tied
@@ -300,6 +314,9 @@ pub fn resolve(
                 }
                 let r = key_range(type_of(c), &spec.path.key)
                     .map_err(|m| bad_path(format!("component[{i}]: {m}")))?;
+                if let Some(m) = dispersion_of(c, i, &spec.path.key) {
+                    return Err(bad_path(m));
+                }
                 range = Some(r);
                 targets.push((i, spec.path.key.clone()));
                 starts.extend(current_value(c, type_of(c), &spec.path.key));
@@ -310,6 +327,9 @@ pub fn resolve(
                         continue;
                     }
                     if let Ok(r) = key_range(type_of(c), &spec.path.key) {
+                        if let Some(m) = dispersion_of(c, i, &spec.path.key) {
+                            return Err(bad_path(m));
+                        }
                         if range.is_some_and(|known: Range| known != r) {
                             return Err(bad_path(format!(
                                 "the key has different ranges in different components; free component[{i}].{} separately",
@@ -559,6 +579,24 @@ reflectance = 0.05
             .unwrap_err()
             .to_string();
         assert!(e.contains("rayleigh") && e.contains("component[3]"), "{e}");
+    }
+
+    #[test]
+    fn a_key_given_as_a_dispersion_is_not_fitted() {
+        let text = RED.replacen(
+            "n = 1.5\ng = 0.5",
+            "n = { cauchy = [1.5, 0.004] }\ng = 0.5",
+            1,
+        );
+        let table: toml::Table = text.parse().unwrap();
+        crate::config::model_from_table(&table, "red").unwrap();
+        for path in ["component[1].n", "n"] {
+            let e = resolve(&table, &[path.parse().unwrap()])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("component[1].n is a dispersion"), "{path}: {e}");
+        }
+        assert!(resolve(&table, &["component[0].n".parse().unwrap()]).is_ok());
     }
 
     #[test]

@@ -2,8 +2,7 @@
 //! transmission (Sec. 8).
 
 use super::{Component, Mechanism};
-use crate::config::spec::range::{EXTINCTION, INDEX};
-use crate::config::spec::shared::{FILMS, SLOPES, WEIGHT};
+use crate::config::spec::shared::{FILMS, K, N, SLOPES, WEIGHT};
 use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params};
 use crate::elementary::{sin_cos, sin_cos_pair};
 use crate::geometry::{Geometry, Mode};
@@ -220,8 +219,8 @@ impl Mechanism for Facet {
         doc: "facet reflection (THEORY Sec. 7) or transmission BTDF (Sec. 8) by the rough exposed surface, optionally coated with films and, in reflection, shadowed (Sec. 14)",
         modes: &[Mode::Reflection, Mode::Transmission],
         params: &[
-            ParamSpec::new("n", "refractive index of the binder", "", ParamKind::Number(INDEX), Default::Required),
-            ParamSpec::new("k", "extinction coefficient (reflection only; must be 0 in transmission)", "", ParamKind::Number(EXTINCTION), Default::Number(0.0)),
+            N.with_doc("refractive index of the binder"),
+            K.with_doc("extinction coefficient (reflection only; must be 0 in transmission)"),
             SLOPES,
             FILMS,
             ParamSpec::new("shadowing", "shadowing function of facet reflection (THEORY Sec. 14): \"none\", \"smith\" (uncorrelated; Gaussian or exponential slopes) or \"torrance-sparrow\" (V-grooves, Cook-Torrance form); reflection only", "", ParamKind::Choice(&["none", "smith", "torrance-sparrow"]), Default::Name("none")),

@@ -2,7 +2,7 @@
 
 use super::{Component, Mechanism};
 use crate::config::spec::{range::UNIT, shared::WEIGHT};
-use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params};
+use crate::config::{ComponentSpec, Default, Dispersion, ParamError, ParamKind, ParamSpec, Params};
 use crate::geometry::{Geometry, Mode};
 use crate::polar::Mueller;
 use std::f64::consts::PI;
@@ -25,7 +25,8 @@ impl Mechanism for Lambertian {
                 "",
                 ParamKind::Number(UNIT),
                 Default::Required,
-            ),
+            )
+            .dispersive(Dispersion::Scalar),
             WEIGHT,
         ],
         build: |p| Ok(Component::Lambertian(Lambertian::from_params(p)?)),

@@ -3,8 +3,8 @@
 
 use super::facet::{Facet, ReflectingFacet};
 use super::{Component, Mechanism};
-use crate::config::spec::range::{EXTINCTION, INDEX, MULTIPLIER, SHADOW_ANGLE, UNIT};
-use crate::config::spec::shared::{SLOPES, WEIGHT};
+use crate::config::spec::range::{MULTIPLIER, SHADOW_ANGLE, UNIT};
+use crate::config::spec::shared::{K, N, SLOPES, WEIGHT};
 use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params};
 use crate::geometry::{Geometry, Mode};
 use crate::polar::Mueller;
@@ -29,8 +29,8 @@ impl Mechanism for MaxwellBeard {
         doc: "Maxwell-Beard engineering model: shadowed facet + Lambertian + volumetric terms (THEORY Sec. 10)",
         modes: &[Mode::Reflection],
         params: &[
-            ParamSpec::new("n", "refractive index of the surface", "", ParamKind::Number(INDEX), Default::Required),
-            ParamSpec::new("k", "extinction coefficient", "", ParamKind::Number(EXTINCTION), Default::Number(0.0)),
+            N.with_doc("refractive index of the surface"),
+            K,
             SLOPES,
             ParamSpec::new("omega", "shadowing parameter Omega", "rad", ParamKind::Number(SHADOW_ANGLE), Default::Number(0.7)),
             ParamSpec::new("tau", "obscuration parameter tau", "rad", ParamKind::Number(SHADOW_ANGLE), Default::Number(0.25)),

@@ -67,7 +67,9 @@ use super::rough_subsurface::{crossing_jones, REPLICATES};
 use super::{Component, Estimate, Mechanism};
 use crate::config::spec::range::UNIT;
 use crate::config::spec::shared::{ALBEDO, G, N, PHASE, SEED, WEIGHT};
-use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params, Range};
+use crate::config::{
+    ComponentSpec, Default, Dispersion, ParamError, ParamKind, ParamSpec, Params, Range,
+};
 use crate::geometry::{Geometry, Mode};
 use crate::phase::PhaseFunction;
 use crate::polar::fresnel::legendre_nodes;
@@ -562,7 +564,7 @@ impl Mechanism for RadiativeTransfer {
             PHASE,
             ALBEDO,
             ParamSpec::new("thickness", "optical thickness tau of the pigmented layer, in extinction mean free paths (inf: a half-space)", "", ParamKind::Number(THICKNESS), Default::Number(f64::INFINITY)),
-            ParamSpec::new("substrate", "reflectance rho_b of the Lambertian substrate beneath a finite layer", "", ParamKind::Number(UNIT), Default::Number(0.0)),
+            ParamSpec::new("substrate", "reflectance rho_b of the Lambertian substrate beneath a finite layer", "", ParamKind::Number(UNIT), Default::Number(0.0)).dispersive(Dispersion::Scalar),
             ParamSpec::new("min_order", "lowest scattering order kept (a substrate reflection counts as one)", "", ParamKind::Integer(ORDER), Default::Number(1.0)),
             ParamSpec::new("max_order", "highest scattering order kept, or \"all\" (the default)", "", ParamKind::Integer(ORDER), Default::Name("all")),
             ParamSpec::new("samples", "light paths per angle of incidence, shared by every scattered direction", "", ParamKind::Integer(PATH_COUNT), Default::Number(4096.0)),

@@ -4,7 +4,7 @@
 use super::{Component, Mechanism};
 use crate::config::spec::range::UNIT;
 use crate::config::spec::shared::{ALBEDO, FILMS, G, N, PHASE, WEIGHT};
-use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params};
+use crate::config::{ComponentSpec, Default, Dispersion, ParamError, ParamKind, ParamSpec, Params};
 use crate::geometry::{Geometry, Mode};
 use crate::phase::{PhaseFunction, PhaseKind, RAYLEIGH_NORM};
 use crate::polar::{
@@ -235,7 +235,7 @@ impl Mechanism for Diffuse {
         modes: &[Mode::Reflection],
         params: &[
             N,
-            ParamSpec::new("reflectance", "reflectance rho of the pigmented bulk", "", ParamKind::Number(UNIT), Default::Required),
+            ParamSpec::new("reflectance", "reflectance rho of the pigmented bulk", "", ParamKind::Number(UNIT), Default::Required).dispersive(Dispersion::Scalar),
             FILMS,
             WEIGHT,
         ],

@@ -55,7 +55,7 @@ mod pairs;
 use super::{Component, Estimate, Mechanism};
 use crate::config::spec::range::UNIT;
 use crate::config::spec::shared::{ALBEDO, G, N, PHASE, SAMPLES, SEED, SLOPES, WEIGHT};
-use crate::config::{ComponentSpec, Default, ParamError, ParamKind, ParamSpec, Params};
+use crate::config::{ComponentSpec, Default, Dispersion, ParamError, ParamKind, ParamSpec, Params};
 use crate::geometry::{Geometry, Mode};
 use crate::phase::PhaseFunction;
 use crate::polar::{
@@ -182,7 +182,7 @@ impl Mechanism for RoughSubsurface {
             G,
             PHASE,
             ALBEDO,
-            ParamSpec::new("reflectance", "reflectance rho of the multiply scattering bulk", "", ParamKind::Number(UNIT), Default::Required),
+            ParamSpec::new("reflectance", "reflectance rho of the multiply scattering bulk", "", ParamKind::Number(UNIT), Default::Required).dispersive(Dispersion::Scalar),
             SAMPLES.with_doc("facet-normal pairs per geometry"),
             SEED,
             ParamSpec::new("sampling", "\"quasi-random\": Owen-scrambled Sobol points in 16 replicates, most precise at 16 times a power of two samples (from 64 samples on; fewer are independent pairs); \"independent\": independent pairs, as in the paper", "", ParamKind::Choice(&["quasi-random", "independent"]), Default::Name("quasi-random")),
