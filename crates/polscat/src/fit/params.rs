@@ -349,6 +349,26 @@ fn value_at(
     crate::dispersion::parse_scalar(v, k, files).ok()?.at(lambda).ok()
 }
 
+/// Why `key` of component `index` cannot be fitted as one value shared by every
+/// wavelength when the model file gives it as a function of wavelength (it can be freed per
+/// wavelength, `@each`, or through a Cauchy coefficient).
+fn dispersion_of(
+    component: &toml::Table,
+    index: usize,
+    key: &ParamKey,
+    wavelengths: Wavelengths,
+) -> Option<String> {
+    match (key, wavelengths) {
+        (ParamKey::Key(k), Wavelengths::Shared) => match component.get(k) {
+            Some(v @ toml::Value::Table(_)) => Some(format!(
+                "component[{index}].{k} is a dispersion ({v}), a function of wavelength; only a key given as a number can be fitted as one value (free it per wavelength with {k}@each, or a Cauchy coefficient as {k}.cauchy[J])"
+            )),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
 /// Resolves the free parameters against a model table (already validated by
 /// [`config::model_from_table`]) for a data set at the distinct `wavelengths` (µm; its
 /// rows' or the model's one): finds the keys each path names, checks bounds against the
@@ -399,6 +419,9 @@ pub fn resolve(
                 }
                 let r = key_range(type_of(c), &spec.path.key)
                     .map_err(|m| bad_path(format!("component[{i}]: {m}")))?;
+                if let Some(m) = dispersion_of(c, i, &spec.path.key, spec.path.wavelengths) {
+                    return Err(bad_path(m));
+                }
                 range = Some(r);
                 targets.push((i, spec.path.key.clone()));
                 starts.extend(current_value(c, type_of(c), &spec.path.key));
@@ -409,6 +432,9 @@ pub fn resolve(
                         continue;
                     }
                     if let Ok(r) = key_range(type_of(c), &spec.path.key) {
+                        if let Some(m) = dispersion_of(c, i, &spec.path.key, spec.path.wavelengths) {
+                            return Err(bad_path(m));
+                        }
                         if range.is_some_and(|known: Range| known != r) {
                             return Err(bad_path(format!(
                                 "the key has different ranges in different components; free component[{i}].{} separately",
@@ -774,6 +800,24 @@ reflectance = 0.05
     }
 
     #[test]
+    fn a_key_given_as_a_dispersion_is_not_fitted() {
+        let text = RED.replacen(
+            "n = 1.5\ng = 0.5",
+            "n = { cauchy = [1.5, 0.004] }\ng = 0.5",
+            1,
+        );
+        let table: toml::Table = text.parse().unwrap();
+        crate::config::model_from_table(&table, "red").unwrap();
+        for path in ["component[1].n", "n"] {
+            let e = resolve(&table, "red", &[path.parse().unwrap()], &[0.633])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("component[1].n is a dispersion"), "{path}: {e}");
+        }
+        assert!(resolve(&table, "red", &["component[0].n".parse().unwrap()], &[0.633]).is_ok());
+    }
+
+    #[test]
     fn bounds_outside_the_valid_range_are_refused() {
         for (text, needle) in [
             ("component[1].g=-2:0.5", "-1 < g < 1"),
@@ -889,7 +933,8 @@ reflectance = 0.5
             ("n.cauchy[x]", "KEY.cauchy[J]"),
             ("reflectance@0.5", "'each'"),
             ("reflectance@each component[1].reflectance", "already free"),
-            ("n", "no number"),
+            ("n", "is a dispersion"),
+            ("reflectance.cauchy[0]", "no number"),
         ] {
             let e = dispersive(text, &[0.5]).unwrap_err().to_string();
             assert!(e.contains(needle), "{text}: {e}");
