@@ -1,12 +1,14 @@
-//! The colour figure of `polscat color --plot`: a strip of sRGB swatches, one per
-//! geometry, above panels of L*, of a* and b*, and of the chromaticity x, y against the
-//! signed scattering angle.
+//! The colour figure of `polscat color --plot`: two strips of sRGB swatches, one swatch
+//! per geometry — the colour as it is (a highlight brighter than the white clips to white)
+//! and its chromaticity at one luminance (Y = 20, so the hue and saturation show even
+//! where the light is bright) — above panels of L*, of a* and b*, and of the chromaticity
+//! x, y against the signed scattering angle.
 
 use super::panels::PALETTE;
 use super::{image_bytes, DrawResult, Drawing, ImageFormat};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use polscat::color::ColorRow;
+use polscat::color::{ColorRow, Xyz};
 
 /// A colour scan as drawn: a title and `(signed θs in degrees, colour)` in scan order.
 pub struct ColorFigure<'a> {
@@ -72,7 +74,7 @@ type Panel = (&'static str, Vec<(&'static str, Vec<f64>)>);
 
 impl Drawing for ColorFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        (self.px(760.0), self.px(40.0 + 70.0 + 3.0 * 170.0 + 30.0))
+        (self.px(760.0), self.px(40.0 + 2.0 * 60.0 + 3.0 * 170.0 + 30.0))
     }
 
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
@@ -83,31 +85,46 @@ impl Drawing for ColorFigure<'_> {
             &self.font(15.0),
             (self.px(12.0) as i32, self.px(12.0) as i32),
         )?;
-        let (strip, panels) = rest.split_vertically(self.px(70.0));
+        let (strips, panels) = rest.split_vertically(self.px(120.0));
         let (x0, x1) = self.x_range();
-        let left = self.px(70.0);
+        let left = self.px(84.0);
         let right = self.px(20.0);
-
-        // The swatches: each geometry's 8-bit sRGB over its angle.
-        let mut chart = ChartBuilder::on(&strip)
-            .margin_left(left)
-            .margin_right(right)
-            .margin_top(self.px(4.0))
-            .margin_bottom(self.px(10.0))
-            .build_cartesian_2d(x0..x1, 0.0..1.0)?;
         let half = self.half_width();
-        chart.draw_series(self.rows.iter().map(|(a, r)| {
-            let [red, green, blue] = r.color.srgb.bytes();
-            Rectangle::new(
-                [(a - half, 0.0), (a + half, 1.0)],
-                RGBColor(red, green, blue).filled(),
-            )
-        }))?;
-        strip.draw_text(
-            "sRGB",
-            &self.font(12.0),
-            (self.px(20.0) as i32, self.px(28.0) as i32),
-        )?;
+        let (as_is, at_one_luminance) = strips.split_vertically(self.px(60.0));
+        let swatches: [(&DrawingArea<DB, Shift>, &str, &dyn Fn(&ColorRow) -> [u8; 3]); 2] = [
+            (&as_is, "sRGB", &|r: &ColorRow| r.color.srgb.bytes()),
+            (&at_one_luminance, "at Y = 20", &|r: &ColorRow| {
+                let xyz = r.color.xyz;
+                let k = if xyz.y > 0.0 { 20.0 / xyz.y } else { 0.0 };
+                Xyz {
+                    x: k * xyz.x,
+                    y: k * xyz.y,
+                    z: k * xyz.z,
+                }
+                .srgb()
+                .bytes()
+            }),
+        ];
+        for (area, label, rgb) in swatches {
+            let mut chart = ChartBuilder::on(area)
+                .margin_left(left)
+                .margin_right(right)
+                .margin_top(self.px(4.0))
+                .margin_bottom(self.px(4.0))
+                .build_cartesian_2d(x0..x1, 0.0..1.0)?;
+            chart.draw_series(self.rows.iter().map(|(a, r)| {
+                let [red, green, blue] = rgb(r);
+                Rectangle::new(
+                    [(a - half, 0.0), (a + half, 1.0)],
+                    RGBColor(red, green, blue).filled(),
+                )
+            }))?;
+            area.draw_text(
+                label,
+                &self.font(11.0),
+                (self.px(8.0) as i32, self.px(24.0) as i32),
+            )?;
+        }
 
         let column = |f: &dyn Fn(&ColorRow) -> f64| -> Vec<f64> {
             self.rows.iter().map(|(_, r)| f(r)).collect()
@@ -122,7 +139,7 @@ impl Drawing for ColorFigure<'_> {
                 ],
             ),
             (
-                "chromaticity",
+                "x, y",
                 vec![
                     ("x", column(&|r| r.color.chromaticity.0)),
                     ("y", column(&|r| r.color.chromaticity.1)),
