@@ -41,6 +41,10 @@ pub struct FitArgs {
     /// Draw the data, the fitted curves and the residuals (in standard errors) to an SVG file.
     #[arg(long, value_name = "FIG.svg")]
     pub plot: Option<PathBuf>,
+    /// For a fit across wavelengths: draw the parameters freed per wavelength (PATH@each)
+    /// and the free dispersions against wavelength, with χ²/dof at each (.png or .svg).
+    #[arg(long, value_name = "FIG.png")]
+    pub plot_wavelengths: Option<PathBuf>,
     /// Keep only the data rows whose COLUMN equals VALUE (e.g. wavelength=0.633), for a
     /// file that holds several measurements; repeat to require several.
     #[arg(long = "where", value_name = "COLUMN=VALUE")]
@@ -59,6 +63,11 @@ pub fn run(a: FitArgs) -> anyhow::Result<()> {
             );
         }
     }
+    let wavelengths_format = a
+        .plot_wavelengths
+        .as_deref()
+        .map(crate::figure::ImageFormat::of)
+        .transpose()?;
     let request = FitRequest::new(&a.model, &a.data, a.free)
         .with_polarization(a.polarization)
         .with_basis(a.basis.basis)
@@ -97,12 +106,40 @@ pub fn run(a: FitArgs) -> anyhow::Result<()> {
         )?),
         None => None,
     };
+    let wavelengths_figure = match (&a.plot_wavelengths, wavelengths_format) {
+        (Some(path), Some(format)) => {
+            let name = |p: &std::path::Path| {
+                p.file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            };
+            let title = format!("{} fitted to {}", name(&a.model), name(&a.data));
+            let figure = crate::figure::wavelengths::of_fit(
+                &outcome.problem,
+                &outcome.report,
+                &outcome.fitted_text,
+                title,
+                format,
+            )
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--plot-wavelengths {}: the fit has no parameter freed per wavelength (PATH@each) and no free dispersion coefficient",
+                    path.display()
+                )
+            })?;
+            Some(figure.image(format)?)
+        }
+        _ => None,
+    };
     write_atomically(&a.output, outcome.fitted_text.as_bytes())?;
     if let Some(path) = &a.report {
         write_atomically(path, outcome.report_json().as_bytes())?;
     }
     if let (Some(path), Some(svg)) = (&a.plot, &svg) {
         write_atomically(path, svg.as_bytes())?;
+    }
+    if let (Some(path), Some(bytes)) = (&a.plot_wavelengths, &wavelengths_figure) {
+        write_atomically(path, bytes)?;
     }
     eprint!("{}", outcome.summary());
     Ok(())

@@ -10,7 +10,8 @@
 //! * `render`: the layout and drawing of a [`Figure`] with plotters;
 //! * [`line_chart`]: the single-panel chart;
 //! * [`scan`]: the scan figure's curves and measured points from models and data files;
-//! * [`color`]: the colour figure of `polscat color --plot`.
+//! * [`color`]: the colour figure of `polscat color --plot`;
+//! * [`wavelengths`]: the parameters of a fit across wavelengths, `polscat fit --plot-wavelengths`.
 //!
 //! Images are made in memory (PNG drawn at twice the size and averaged down) and written
 //! by [`crate::io::write_atomically`], whole or not at all.
@@ -21,6 +22,7 @@ pub mod line_chart;
 pub mod panels;
 mod render;
 pub mod scan;
+pub mod wavelengths;
 
 pub use line_chart::{draw_line_chart, LineChart, Series};
 pub use panels::{label_of, scale_of, Figure, LegendEntry, Mark, PanelData, PanelSeries, Scale};

@@ -228,6 +228,14 @@ pub fn summary(problem: &ScanFit, r: &FitReport) -> String {
         .map(|(q, c)| format!("{q} {c:.3}"))
         .collect();
     s += &format!("  χ² by quantity: {}\n", by.join(", "));
+    if r.chi2_by_wavelength.len() > 1 {
+        let by: Vec<String> = r
+            .chi2_by_wavelength
+            .iter()
+            .map(|w| format!("{} µm {:.3} (χ²/dof {:.4})", w.wavelength, w.chi2, w.reduced_chi2))
+            .collect();
+        s += &format!("  χ² by wavelength: {}\n", by.join(", "));
+    }
     for i in 0..r.parameters.len() {
         for k in i + 1..r.parameters.len() {
             if let Some(c) = r.correlation[i][k] {

@@ -54,7 +54,9 @@ mod report;
 pub use job::{summary, FitJob, FitOutcome, FitRequest};
 pub use lm::{LeastSquares, LevenbergMarquardt, Minimum, Progress, Termination};
 pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath, Wavelengths};
-pub use report::{fit, Comparison, FitReport, FittedParameter, MONTE_CARLO_DIFFERENCE_STEP};
+pub use report::{
+    fit, Comparison, FitReport, FittedParameter, WavelengthChi2, MONTE_CARLO_DIFFERENCE_STEP,
+};
 
 use crate::config::{self, ConfigError};
 use crate::data::{GeometryRow, MeasuredData, Quantity};
@@ -176,6 +178,8 @@ struct Point {
     line: u64,
     /// The change of the model's Mueller matrix into the point's basis.
     change: BasisChange,
+    /// Which of [`ScanFit::wavelengths`] the point was measured at.
+    wavelength: usize,
     terms: Vec<Term>,
 }
 
@@ -188,6 +192,8 @@ pub struct ScanFit {
     mode: crate::geometry::Mode,
     basis: Basis,
     table: toml::Table,
+    /// The distinct wavelengths of the data (µm), increasing; one model is built for each.
+    wavelengths: Vec<f64>,
     params: Vec<FreeParameter>,
     points: Vec<Point>,
     residual_count: usize,
@@ -267,12 +273,24 @@ impl ScanFit {
         if free.is_empty() {
             return Err(FitError::NothingFree);
         }
-        // The model file's wavelength (validated above), the one every row is fitted at.
-        let wavelength = table
+        // The model file's wavelength (validated above), that of rows without their own.
+        let file_wavelength = table
             .get("wavelength")
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
             .unwrap_or(crate::dispersion::DEFAULT_WAVELENGTH);
-        let (params, mut notes) = params::resolve(&table, model_origin, free, &[wavelength])?;
+        let row_wavelength = |_p: &crate::data::MeasuredPoint| file_wavelength;
+        let mut wavelengths: Vec<f64> = Vec::new();
+        for p in &data.points {
+            let w = row_wavelength(p);
+            if !wavelengths.iter().any(|&v| params::same_wavelength(v, w)) {
+                wavelengths.push(w);
+            }
+        }
+        if wavelengths.is_empty() {
+            wavelengths.push(file_wavelength);
+        }
+        wavelengths.sort_by(f64::total_cmp);
+        let (params, mut notes) = params::resolve(&table, model_origin, free, &wavelengths)?;
 
         let mut points = Vec::with_capacity(data.points.len());
         let mut unweighted = BTreeMap::new();
@@ -320,6 +338,10 @@ impl ScanFit {
                     file_basis: p.basis,
                     line: p.line,
                     change: BasisChange::identity(),
+                    wavelength: wavelengths
+                        .iter()
+                        .position(|&v| params::same_wavelength(v, row_wavelength(p)))
+                        .expect("every row's wavelength is listed"),
                     terms,
                 });
             }
@@ -364,6 +386,7 @@ impl ScanFit {
             mode,
             basis: Basis::Psps,
             table,
+            wavelengths,
             params,
             points,
             residual_count,
@@ -441,13 +464,47 @@ impl ScanFit {
         self.residual_count
     }
 
-    /// The model with the free parameters set to `x`.
+    /// The distinct wavelengths of the data (µm), increasing: those of the rows'
+    /// `wavelength` column, or the model file's own for rows without one.
+    pub fn wavelengths(&self) -> &[f64] {
+        &self.wavelengths
+    }
+
+    /// The model with the free parameters set to `x`, at the first of
+    /// [`ScanFit::wavelengths`] (the only one, for data at one wavelength).
     ///
     /// # Errors
     /// [`FitError::Config`] if `x` is outside the keys' ranges.
     pub fn model_at(&self, x: &[f64]) -> Result<Model, FitError> {
-        let t = params::apply(&self.table, &self.params, x, None);
-        Ok(config::model_from_table(&t, &self.model_origin)?)
+        self.model_at_wavelength(x, 0)
+    }
+
+    /// The model with the free parameters set to `x` at wavelength `self.wavelengths()[w]`:
+    /// the shared parameters and that wavelength's own (`PATH@each`) written into the
+    /// model file's table, which is then read at that wavelength (its dispersions and
+    /// tables evaluated there).
+    ///
+    /// # Errors
+    /// [`FitError::Config`] if `x` is outside the keys' ranges, or a dispersion gives a
+    /// value out of range at that wavelength.
+    pub fn model_at_wavelength(&self, x: &[f64], w: usize) -> Result<Model, FitError> {
+        let lambda = self.wavelengths[w];
+        let t = params::apply(&self.table, &self.params, x, Some(lambda));
+        Ok(config::model_from_table_at(
+            &t,
+            &self.model_origin,
+            Some(lambda),
+        )?)
+    }
+
+    /// The model at every wavelength of the data, in [`ScanFit::wavelengths`] order.
+    ///
+    /// # Errors
+    /// As [`ScanFit::model_at_wavelength`].
+    fn models_at(&self, x: &[f64]) -> Result<Vec<Model>, FitError> {
+        (0..self.wavelengths.len())
+            .map(|w| self.model_at_wavelength(x, w))
+            .collect()
     }
 
     /// The model file's text with the free parameters set to `x`, comments and layout kept.
@@ -475,8 +532,7 @@ impl ScanFit {
     /// # Errors
     /// As [`ScanFit::model_at`].
     pub fn compare(&self, x: &[f64]) -> Result<Vec<Comparison>, FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
         let mut out = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
             let pp = PolarizationParameters::of(&(e.value * p.s_in));
@@ -484,6 +540,7 @@ impl ScanFit {
                 let compared = predicted(t.quantity, e, &pp);
                 out.push(Comparison {
                     row: p.row,
+                    wavelength: self.wavelengths[p.wavelength],
                     polarization: p.polarization,
                     quantity: t.quantity,
                     measured: t.measured,
@@ -500,20 +557,30 @@ impl ScanFit {
         Ok(out)
     }
 
-    /// The model's estimates at every point, each in its point's basis: closed forms point
-    /// by point in parallel; Monte Carlo models as one batch, so that each incident side is
-    /// drawn once per angle of incidence rather than once per point (the numbers are the
-    /// same either way).
-    fn estimates(&self, model: &Model) -> Vec<Estimate> {
-        if model.is_monte_carlo() {
-            let geometries: Vec<_> = self.points.iter().map(|p| p.geometry).collect();
-            let changes: Vec<_> = self.points.iter().map(|p| p.change).collect();
-            return model.estimate_many_changed(&geometries, &changes, &|_| {});
+    /// The models' estimates at every point, each by its wavelength's model and in its
+    /// point's basis: closed forms point by point in parallel; Monte Carlo models as one
+    /// batch per wavelength, so that each incident side is drawn once per angle of
+    /// incidence rather than once per point (the numbers are the same either way).
+    fn estimates(&self, models: &[Model]) -> Vec<Estimate> {
+        if models.iter().any(Model::is_monte_carlo) {
+            let mut out = vec![Estimate::exact(crate::polar::Mueller::zeros()); self.points.len()];
+            for (w, model) in models.iter().enumerate() {
+                let at: Vec<usize> = (0..self.points.len())
+                    .filter(|&k| self.points[k].wavelength == w)
+                    .collect();
+                let geometries: Vec<_> = at.iter().map(|&k| self.points[k].geometry).collect();
+                let changes: Vec<_> = at.iter().map(|&k| self.points[k].change).collect();
+                let estimates = model.estimate_many_changed(&geometries, &changes, &|_| {});
+                for (k, e) in at.into_iter().zip(estimates) {
+                    out[k] = e;
+                }
+            }
+            return out;
         }
         self.points
             .par_iter()
             .with_min_len(8)
-            .map(|p| p.change.estimate(&model.estimate(&p.geometry)))
+            .map(|p| p.change.estimate(&models[p.wavelength].estimate(&p.geometry)))
             .collect()
     }
 
@@ -523,8 +590,7 @@ impl ScanFit {
         &self,
         x: &[f64],
     ) -> Result<(DVector<f64>, DVector<f64>), FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
         let mut r = Vec::with_capacity(self.residual_count);
         let mut m = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
@@ -558,8 +624,7 @@ impl LeastSquares for ScanFit {
     }
 
     fn residuals(&self, x: &[f64]) -> Result<DVector<f64>, FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
         let mut r = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
             let pp = PolarizationParameters::of(&(e.value * p.s_in));

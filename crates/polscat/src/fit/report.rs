@@ -8,6 +8,8 @@ use super::*;
 pub struct Comparison {
     /// Where it was measured.
     pub row: GeometryRow,
+    /// At which wavelength (µm).
+    pub wavelength: f64,
     /// The incident polarization.
     pub polarization: Polarization,
     /// What was measured.
@@ -46,6 +48,22 @@ pub struct FittedParameter {
     pub at_bound: bool,
 }
 
+/// The goodness of a fit at one wavelength of the data.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct WavelengthChi2 {
+    /// The wavelength, µm.
+    pub wavelength: f64,
+    /// χ² of the values measured at it.
+    pub chi2: f64,
+    /// How many values were measured at it.
+    pub residuals: usize,
+    /// Its share of the degrees of freedom: its values, less the parameters of this
+    /// wavelength alone (`PATH@each`) and its share (by values) of the shared ones.
+    pub dof: f64,
+    /// `chi2 / dof`.
+    pub reduced_chi2: f64,
+}
+
 /// The result of a fit: values, uncertainties and goodness of fit.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct FitReport {
@@ -68,6 +86,8 @@ pub struct FitReport {
     pub residuals: usize,
     /// χ² by quantity.
     pub chi2_by_quantity: BTreeMap<String, f64>,
+    /// χ² at each wavelength of the data, in increasing wavelength.
+    pub chi2_by_wavelength: Vec<WavelengthChi2>,
     /// Solver iterations (Jacobian evaluations).
     pub iterations: usize,
     /// Model evaluations over all points.
@@ -179,14 +199,44 @@ pub fn fit(
     }
 
     let mut chi2_by_quantity = BTreeMap::new();
+    let mut by_wavelength = vec![(0.0, 0usize); problem.wavelengths.len()];
     let mut k = 0;
     for p in &problem.points {
         for t in &p.terms {
-            *chi2_by_quantity.entry(t.quantity.column()).or_insert(0.0) +=
-                min.residuals[k] * min.residuals[k];
+            let r2 = min.residuals[k] * min.residuals[k];
+            *chi2_by_quantity.entry(t.quantity.column()).or_insert(0.0) += r2;
+            by_wavelength[p.wavelength].0 += r2;
+            by_wavelength[p.wavelength].1 += 1;
             k += 1;
         }
     }
+    let shared = problem
+        .params
+        .iter()
+        .filter(|p| p.wavelength.is_none())
+        .count() as f64;
+    let chi2_by_wavelength = problem
+        .wavelengths
+        .iter()
+        .zip(&by_wavelength)
+        .map(|(&wavelength, &(chi2, residuals))| {
+            let own = problem
+                .params
+                .iter()
+                .filter(|p| p.wavelength.is_some_and(|w| super::params::same_wavelength(w, wavelength)))
+                .count() as f64;
+            let dof = residuals as f64
+                - own
+                - shared * residuals as f64 / problem.residual_count as f64;
+            WavelengthChi2 {
+                wavelength,
+                chi2,
+                residuals,
+                dof,
+                reduced_chi2: chi2 / dof,
+            }
+        })
+        .collect();
     let mut notes = problem.notes.clone();
     for (i, p) in problem.params.iter().enumerate() {
         if at_bound[i] && stderr[i].is_some() {
@@ -230,6 +280,7 @@ pub fn fit(
         reduced_chi2: reduced,
         residuals: problem.residual_count,
         chi2_by_quantity,
+        chi2_by_wavelength,
         iterations: min.iterations,
         evaluations: min.evaluations,
         aic: min.chi2 + 2.0 * kf,
