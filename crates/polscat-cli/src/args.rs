@@ -39,6 +39,28 @@ pub struct BasisOption {
     pub basis: Basis,
 }
 
+/// A vacuum wavelength in µm, in the range a model file accepts.
+pub fn wavelength(text: &str) -> Result<f64, String> {
+    use polscat::dispersion::{WAVELENGTH_MAX, WAVELENGTH_MIN};
+    let x = number(text)?;
+    if !(WAVELENGTH_MIN..=WAVELENGTH_MAX).contains(&x) {
+        return Err(format!(
+            "{x} µm is outside [{WAVELENGTH_MIN:e}, {WAVELENGTH_MAX:e}] µm"
+        ));
+    }
+    Ok(x)
+}
+
+/// The vacuum wavelength a command evaluates its model at (`eval`, `plot`, `integrate`,
+/// `fit`).
+#[derive(clap::Args, Debug)]
+pub struct WavelengthOption {
+    /// Vacuum wavelength in µm, overriding the model file's `wavelength`; a `wavelength`
+    /// column of a geometry or data file overrides both, row by row.
+    #[arg(long, value_name = "UM", value_parser = wavelength)]
+    pub wavelength: Option<f64>,
+}
+
 /// An in-plane scan of the scattering angle at one angle of incidence (`plot`, `synth`).
 #[derive(clap::Args, Debug)]
 pub struct InPlaneScan {

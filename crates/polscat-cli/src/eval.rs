@@ -4,9 +4,10 @@
 use crate::args;
 use crate::output::{write_table, Format};
 use anyhow::Context;
+use polscat::config::ModelSource;
 use polscat::data::read_geometries;
 use polscat::eval::{EvalPlan, EvalRequest, Geometries, Output, PlanError, Scan};
-use polscat::{load_model, Polarization};
+use polscat::Polarization;
 use std::path::PathBuf;
 
 /// Arguments of `polscat eval`.
@@ -46,6 +47,8 @@ pub struct EvalArgs {
     pub stderr: bool,
     #[command(flatten)]
     pub basis: args::BasisOption,
+    #[command(flatten)]
+    pub wavelength: args::WavelengthOption,
     /// Output format.
     #[arg(long, value_enum, default_value = "csv")]
     pub format: Format,
@@ -91,7 +94,7 @@ pub fn monte_carlo_progress(
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
-    let model = load_model(&a.model)?;
+    let model = ModelSource::load(&a.model)?.with_wavelength(a.wavelength.wavelength)?;
     let geometries = match (&a.geometry, a.scan, a.incidence) {
         (Some(path), _, _) => Geometries::Rows(read_geometries(path)?),
         (None, Some(scan), theta_i) => Geometries::Scan {
@@ -113,7 +116,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let request = EvalRequest::new(geometries, output)
         .with_stderr(a.stderr)
         .with_basis(a.basis.basis);
-    let plan = EvalPlan::new(&model, request).map_err(|e| match e {
+    let plan = EvalPlan::from_source(&model, request).map_err(|e| match e {
         PlanError::Basis { basis, .. } => anyhow::anyhow!("--basis {basis}: {source}, {e}"),
         e => anyhow::anyhow!("{source}: {e}"),
     })?;

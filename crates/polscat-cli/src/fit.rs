@@ -38,6 +38,8 @@ pub struct FitArgs {
     pub polarization: Polarization,
     #[command(flatten)]
     pub basis: args::BasisOption,
+    #[command(flatten)]
+    pub wavelength: args::WavelengthOption,
     /// Draw the data, the fitted curves and the residuals (in standard errors) to an SVG file.
     #[arg(long, value_name = "FIG.svg")]
     pub plot: Option<PathBuf>,
@@ -63,6 +65,7 @@ pub fn run(a: FitArgs) -> anyhow::Result<()> {
         .with_polarization(a.polarization)
         .with_basis(a.basis.basis)
         .with_filters(a.filters)
+        .with_wavelength(a.wavelength.wavelength)
         .with_max_iterations(a.max_iterations);
     let job = FitJob::prepare(&request)?;
 

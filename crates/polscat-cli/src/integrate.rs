@@ -4,9 +4,10 @@ use crate::args;
 use crate::eval::monte_carlo_progress;
 use crate::output::{write_table, Format};
 use anyhow::{anyhow, bail, Context};
+use polscat::config::load_model_at;
 use polscat::eval::Scan;
 use polscat::integrate::{hemispherical_with_progress, Options};
-use polscat::{load_model, Polarization};
+use polscat::Polarization;
 use std::path::PathBuf;
 
 /// Arguments of `polscat integrate`.
@@ -24,6 +25,8 @@ pub struct IntegrateArgs {
     /// Target relative error of I.
     #[arg(long, default_value = "1e-10", value_parser = args::number)]
     pub rel_tol: f64,
+    #[command(flatten)]
+    pub wavelength: args::WavelengthOption,
     /// Output format.
     #[arg(long, value_enum, default_value = "csv")]
     pub format: Format,
@@ -52,7 +55,7 @@ pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
         bail!("--rel-tol: must be positive, got {rel_tol}");
     }
     let angles = incidences(&a.incidence)?;
-    let model = load_model(&a.model)?;
+    let model = load_model_at(&a.model, a.wavelength.wavelength)?;
     let s_in = pol.stokes();
     let options = Options {
         rel_tol,

@@ -4,8 +4,9 @@
 use crate::args;
 use crate::figure::{data_points, draw_scan_figure, scan_curve_in, Curve, FigureText, ImageFormat};
 use anyhow::bail;
+use polscat::config::load_model_at;
 use polscat::data::{read_measured_where, RowFilter};
-use polscat::{load_model, Mode, Polarization};
+use polscat::{Mode, Polarization};
 use std::path::PathBuf;
 
 /// Arguments of `polscat plot`.
@@ -26,6 +27,8 @@ pub struct PlotArgs {
     pub data: Option<PathBuf>,
     #[command(flatten)]
     pub basis: args::BasisOption,
+    #[command(flatten)]
+    pub wavelength: args::WavelengthOption,
     /// Keep only the data rows whose COLUMN equals VALUE (e.g. wavelength=0.633), for a
     /// file that holds several measurements; repeat to require several.
     #[arg(long = "where", value_name = "COLUMN=VALUE", requires = "data")]
@@ -72,7 +75,7 @@ pub fn run(a: PlotArgs) -> anyhow::Result<()> {
     let models = a
         .models
         .iter()
-        .map(|p| load_model(p))
+        .map(|p| load_model_at(p, a.wavelength.wavelength))
         .collect::<Result<Vec<_>, _>>()?;
     let data = match &a.data {
         Some(path) => {

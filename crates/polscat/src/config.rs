@@ -170,6 +170,92 @@ pub fn load_model_at(path: &Path, wavelength: Option<f64>) -> Result<Model, Conf
     parse_model_at(&text, &origin, wavelength)
 }
 
+/// A model file kept as its validated table, to be built at any wavelength: the model of
+/// each distinct wavelength of a geometry or data file's `wavelength` column is built
+/// from it once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelSource {
+    table: toml::Table,
+    origin: String,
+    wavelength: Option<f64>,
+}
+
+impl ModelSource {
+    /// Reads a model file and validates it at its own wavelength.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the file, component and key.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+            origin: origin.clone(),
+            message: e.to_string(),
+        })?;
+        Self::parse(&text, &origin)
+    }
+
+    /// Parses model-file text (`origin` names it in errors, and its directory holds the
+    /// tables it names) and validates it at its own wavelength.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the origin, component and key.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        let table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                    origin: origin.to_string(),
+                    message: e.message().to_string() + &line_of(text, e.span()),
+                })?;
+        Self::from_table(table, origin)
+    }
+
+    /// A parsed model table (as a model file holds), validated at its own wavelength.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the origin, component and key.
+    pub fn from_table(table: toml::Table, origin: &str) -> Result<Self, ConfigError> {
+        model_from_table(&table, origin)?;
+        Ok(ModelSource {
+            table,
+            origin: origin.to_string(),
+            wavelength: None,
+        })
+    }
+
+    /// The same model evaluated at `wavelength` (µm) instead of the file's own, where a
+    /// row does not give one (`None`: the file's), validated there.
+    ///
+    /// # Errors
+    /// [`ConfigError`] for a wavelength out of range or outside a table the model names.
+    pub fn with_wavelength(mut self, wavelength: Option<f64>) -> Result<Self, ConfigError> {
+        self.wavelength = wavelength;
+        self.model()?;
+        Ok(self)
+    }
+
+    /// The name of the model file in errors.
+    pub fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    /// The model at its wavelength ([`ModelSource::with_wavelength`], or the file's).
+    ///
+    /// # Errors
+    /// [`ConfigError`] (none in practice: the source was validated there).
+    pub fn model(&self) -> Result<Model, ConfigError> {
+        self.model_at(None)
+    }
+
+    /// The model at the vacuum wavelength of a row (µm; `None`: the source's own).
+    ///
+    /// # Errors
+    /// [`ConfigError`] for a wavelength out of range or outside a table the model names
+    /// (naming the file, the component and the key).
+    pub fn model_at(&self, wavelength: Option<f64>) -> Result<Model, ConfigError> {
+        model_from_table_at(&self.table, &self.origin, wavelength.or(self.wavelength))
+    }
+}
+
 fn line_of(text: &str, span: Option<std::ops::Range<usize>>) -> String {
     match span {
         Some(s) => format!(

@@ -1,6 +1,7 @@
 //! Reading geometry lists and measured data (CSV, as CONTRACT.md describes).
 //!
-//! Both kinds of file have a header with `theta_i,theta_s,phi_s` (degrees). A measured-data
+//! Both kinds of file have a header with `theta_i,theta_s,phi_s` (degrees), and may have a
+//! `wavelength` column (µm) giving the vacuum wavelength of each row. A measured-data
 //! file may add any of `brdf`, `eta` (degrees), `dop`, `docp` and the Mueller elements
 //! `m00 … m33`, each optionally with an uncertainty column of the same name plus `_err`
 //! (one standard deviation), an optional `polarization` column naming the incident
@@ -80,6 +81,10 @@ pub struct GeometryRow {
     pub phi_s: f64,
     /// The validated geometry.
     pub geometry: Geometry,
+    /// The vacuum wavelength of the row (µm), when the file has a `wavelength` column
+    /// with a value in this row: the model is evaluated at it, overriding the model
+    /// file's `wavelength` and any `--wavelength`.
+    pub wavelength: Option<f64>,
 }
 
 impl GeometryRow {
@@ -93,7 +98,13 @@ impl GeometryRow {
             theta_s,
             phi_s,
             geometry: Geometry::from_degrees(theta_i, theta_s, phi_s)?,
+            wavelength: None,
         })
+    }
+
+    /// The same row at the vacuum wavelength `wavelength` (µm; `None`: the model's).
+    pub fn with_wavelength(self, wavelength: Option<f64>) -> Self {
+        GeometryRow { wavelength, ..self }
     }
 
     /// The angles as evaluated, in degrees: `(θi, |θs|, φs)` with `φs + 180°` for a negative
@@ -180,6 +191,8 @@ impl MeasuredData {
 struct Table {
     origin: String,
     headers: Vec<String>,
+    /// The `wavelength` column, if there is one.
+    wavelength: Option<usize>,
     rows: Vec<(u64, csv::StringRecord)>,
 }
 
@@ -213,9 +226,11 @@ impl Table {
                 })
             }
         };
+        let wavelength = headers.iter().position(|h| h == "wavelength");
         let table = Table {
             origin,
             headers,
+            wavelength,
             rows: Vec::new(),
         };
         Ok((table, rdr))
@@ -302,13 +317,26 @@ impl Table {
                 ))
             })?;
         }
-        GeometryRow::from_degrees(v[0], v[1], v[2]).map_err(|e| {
+        let row = GeometryRow::from_degrees(v[0], v[1], v[2]).map_err(|e| {
             let col = match e {
                 GeometryError::Incidence(_) => "theta_i",
                 _ => "theta_s",
             };
             self.err(format!("line {line}, column '{col}': {e}"))
-        })
+        })?;
+        let wavelength = match self.wavelength {
+            Some(c) => match self.number(line, rec, c)? {
+                Some(w) => Some(
+                    crate::dispersion::parse_wavelength(&toml::Value::Float(w), "wavelength")
+                        .map_err(|e| {
+                            self.err(format!("line {line}, column 'wavelength': {}", e.message))
+                        })?,
+                ),
+                None => None,
+            },
+            None => None,
+        };
+        Ok(row.with_wavelength(wavelength))
     }
 }
 

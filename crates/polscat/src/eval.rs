@@ -36,6 +36,7 @@
 //! assert!((value.brdf - 0.5 / std::f64::consts::PI).abs() < 1e-15 && value.dop == 0.0);
 //! ```
 
+use crate::config::{ConfigError, ModelSource};
 use crate::data::GeometryRow;
 use crate::geometry::{Geometry, GeometryError};
 use crate::model::{Estimate, Model, StokesEstimate};
@@ -237,6 +238,9 @@ pub struct EvalRequest {
     pub stderr: bool,
     /// The polarization basis of the output and of the incident polarization.
     pub basis: Basis,
+    /// The vacuum wavelength (µm) of each geometry, in order (empty: each row's own, from
+    /// a geometry file's `wavelength` column, or the model's).
+    pub wavelengths: Vec<f64>,
 }
 
 impl EvalRequest {
@@ -247,7 +251,15 @@ impl EvalRequest {
             output,
             stderr: false,
             basis: Basis::Psps,
+            wavelengths: Vec::new(),
         }
+    }
+
+    /// The same request with a vacuum wavelength (µm) for each geometry, in order: the
+    /// model is evaluated at each geometry's ([`EvalPlan::from_source`]).
+    pub fn with_wavelengths(mut self, wavelengths: Vec<f64>) -> Self {
+        self.wavelengths = wavelengths;
+        self
     }
 
     /// The same request with (or without) standard errors.
@@ -269,6 +281,32 @@ pub enum PlanError {
     /// Angle arrays of different lengths.
     #[error("theta_i, theta_s and phi_s have different lengths ({0}, {1}, {2})")]
     Lengths(usize, usize, usize),
+    /// A wavelength list of another length than the geometries.
+    #[error("{wavelengths} wavelengths for {geometries} geometries")]
+    Wavelengths {
+        /// The number of wavelengths given.
+        wavelengths: usize,
+        /// The number of geometries.
+        geometries: usize,
+    },
+    /// A geometry with a wavelength of its own, in a plan of one built model (which
+    /// cannot be rebuilt at another wavelength); its row is `index + 1`.
+    #[error("row {}: a wavelength per row needs the model file (an evaluation plan built from its source)", index + 1)]
+    WavelengthWithoutSource {
+        /// Position among the request's geometries.
+        index: usize,
+    },
+    /// The model cannot be built at the wavelength of row `index + 1` (a wavelength
+    /// outside a table it names, or out of range).
+    #[error("row {} (wavelength {wavelength} µm): {error}", index + 1)]
+    Model {
+        /// Position of the first geometry at that wavelength.
+        index: usize,
+        /// The wavelength, µm.
+        wavelength: f64,
+        /// Why the model cannot be built there.
+        error: ConfigError,
+    },
     /// An invalid geometry, at flat position `index`.
     #[error("{error}")]
     Geometry {
@@ -301,10 +339,22 @@ enum Source {
     },
 }
 
-/// A validated evaluation of one model.
+/// The models of a plan: one given by the caller, or those built from a model file, one
+/// per distinct wavelength of the geometries, with the model of each geometry.
+#[derive(Clone, Debug)]
+enum Models<'m> {
+    One(&'m Model),
+    Built {
+        models: Vec<Model>,
+        /// The index into `models` of each geometry (empty when there is one model).
+        of_row: Vec<usize>,
+    },
+}
+
+/// A validated evaluation of a model (at one wavelength, or at each geometry's).
 #[derive(Clone, Debug)]
 pub struct EvalPlan<'m> {
-    model: &'m Model,
+    models: Models<'m>,
     source: Source,
     output: Output,
     stderr: bool,
@@ -366,7 +416,121 @@ impl<'m> EvalPlan<'m> {
     /// different lengths, or (for a basis other than [`Basis::Psps`]) the first geometry,
     /// in order, that is invalid or at which the basis is undefined.
     pub fn new(model: &'m Model, request: EvalRequest) -> Result<Self, PlanError> {
-        let source = match request.geometries {
+        let EvalRequest {
+            geometries,
+            output,
+            stderr,
+            basis,
+            wavelengths,
+        } = request;
+        let source = Self::validated_source(geometries)?;
+        if let Some(index) = match &source {
+            Source::Rows(rows) => rows.iter().position(|r| r.wavelength.is_some()),
+            Source::Degrees { .. } => None,
+        } {
+            return Err(PlanError::WavelengthWithoutSource { index });
+        }
+        if !wavelengths.is_empty() {
+            return Err(PlanError::WavelengthWithoutSource { index: 0 });
+        }
+        Self::finish(Models::One(model), source, (output, stderr, basis))
+    }
+
+    /// Validates `request` for the model file `model`, built once at each distinct
+    /// wavelength of the geometries (the request's wavelengths, else each row's
+    /// `wavelength`, else the source's own); each geometry is evaluated with the model
+    /// of its wavelength.
+    ///
+    /// # Errors
+    /// As [`EvalPlan::new`]; [`PlanError::Wavelengths`] for a wavelength list of another
+    /// length than the geometries, [`PlanError::Model`] naming the first row at a
+    /// wavelength the model cannot be built at.
+    pub fn from_source(model: &ModelSource, request: EvalRequest) -> Result<Self, PlanError> {
+        let EvalRequest {
+            geometries,
+            output,
+            stderr,
+            basis,
+            wavelengths,
+        } = request;
+        let source = Self::validated_source(geometries)?;
+        let len = match &source {
+            Source::Rows(rows) => rows.len(),
+            Source::Degrees { theta_i, .. } => theta_i.len(),
+        };
+        let wavelength = |k: usize| -> Option<f64> {
+            if !wavelengths.is_empty() {
+                return Some(wavelengths[k]);
+            }
+            match &source {
+                Source::Rows(rows) => rows[k].wavelength,
+                Source::Degrees { .. } => None,
+            }
+        };
+        if !wavelengths.is_empty() && wavelengths.len() != len {
+            return Err(PlanError::Wavelengths {
+                wavelengths: wavelengths.len(),
+                geometries: len,
+            });
+        }
+        // The distinct wavelengths in order of first appearance, with the row of each.
+        let mut distinct: Vec<(Option<f64>, usize)> = Vec::new();
+        let mut of_row = Vec::with_capacity(len);
+        for k in 0..len {
+            let w = wavelength(k);
+            let same = |d: &(Option<f64>, usize)| d.0.map(f64::to_bits) == w.map(f64::to_bits);
+            let index = match distinct.iter().position(same) {
+                Some(i) => i,
+                None => {
+                    distinct.push((w, k));
+                    distinct.len() - 1
+                }
+            };
+            of_row.push(index);
+        }
+        if distinct.is_empty() {
+            distinct.push((None, 0));
+        }
+        let models = distinct
+            .iter()
+            .map(|&(w, index)| {
+                model.model_at(w).map_err(|error| PlanError::Model {
+                    index,
+                    wavelength: w.unwrap_or(f64::NAN),
+                    error,
+                })
+            })
+            .collect::<Result<Vec<Model>, _>>()?;
+        if models.len() == 1 {
+            of_row.clear();
+        }
+        Self::finish(
+            Models::Built { models, of_row },
+            source,
+            (output, stderr, basis),
+        )
+    }
+
+    fn finish(
+        models: Models<'m>,
+        source: Source,
+        (output, stderr, basis): (Output, bool, Basis),
+    ) -> Result<Self, PlanError> {
+        let plan = EvalPlan {
+            models,
+            source,
+            output,
+            stderr,
+            basis,
+        };
+        if plan.basis != Basis::Psps {
+            plan.validate()?;
+        }
+        Ok(plan)
+    }
+
+    fn validated_source(geometries: Geometries) -> Result<Source, PlanError> {
+        Ok(match geometries {
             Geometries::Scan {
                 theta_i,
                 scan,
@@ -397,23 +561,34 @@ impl<'m> EvalPlan<'m> {
                     phi_s,
                 }
             }
-        };
-        let plan = EvalPlan {
-            model,
-            source,
-            output: request.output,
-            stderr: request.stderr,
-            basis: request.basis,
-        };
-        if plan.basis != Basis::Psps {
-            plan.validate()?;
-        }
-        Ok(plan)
+        })
     }
 
-    /// The model.
-    pub fn model(&self) -> &'m Model {
-        self.model
+    /// The model (the first, when there is one per wavelength).
+    pub fn model(&self) -> &Model {
+        match &self.models {
+            Models::One(m) => m,
+            Models::Built { models, .. } => &models[0],
+        }
+    }
+
+    /// The models, one per distinct wavelength of the geometries (in order of first
+    /// appearance), or the one model of the plan.
+    pub fn models(&self) -> &[Model] {
+        match &self.models {
+            Models::One(m) => std::slice::from_ref(*m),
+            Models::Built { models, .. } => models,
+        }
+    }
+
+    /// The model that geometry `k` is evaluated with.
+    #[inline]
+    pub fn model_of(&self, k: usize) -> &Model {
+        match &self.models {
+            Models::One(m) => m,
+            Models::Built { models, of_row } if of_row.is_empty() => &models[0],
+            Models::Built { models, of_row } => &models[of_row[k]],
+        }
     }
 
     /// The output asked for.
@@ -447,7 +622,7 @@ impl<'m> EvalPlan<'m> {
     /// Whether [`EvalPlan::run`] estimates every row up front (a Monte Carlo model), so
     /// that it reports progress and takes a while.
     pub fn is_batched(&self) -> bool {
-        self.model.is_monte_carlo()
+        self.models().iter().any(Model::is_monte_carlo)
     }
 
     /// The geometry at position `k`.
@@ -474,7 +649,7 @@ impl<'m> EvalPlan<'m> {
     #[inline]
     fn change(&self, k: usize, geometry: &Geometry) -> Result<BasisChange, PlanError> {
         self.basis
-            .change(geometry, self.model.mode())
+            .change(geometry, self.model().mode())
             .map_err(|error| PlanError::Basis {
                 index: k,
                 basis: self.basis,
@@ -543,23 +718,73 @@ impl<'m> EvalPlan<'m> {
                 basis: self.basis,
                 error: e.source,
             };
+            // Each model estimates the geometries at its wavelength, which are put back in
+            // order; a geometry's numbers do not depend on the others in its batch.
+            let groups = self.groups();
             match self.output {
-                Output::Mueller => Batch::Mueller(
-                    self.model
-                        .estimate_many_in(&geometries, self.basis, progress)
-                        .map_err(basis_error)?,
-                ),
-                Output::Stokes(p) | Output::Parameters(p) => Batch::Stokes(
-                    self.model
-                        .stokes_many_in(&geometries, &p.stokes(), self.basis, progress)
-                        .map_err(basis_error)?,
-                ),
+                Output::Mueller => Batch::Mueller(scatter(&groups, self.len(), |m, rows| {
+                    let g: Vec<Geometry> = rows.iter().map(|&k| geometries[k]).collect();
+                    m.estimate_many_in(&g, self.basis, progress)
+                        .map_err(|e| basis_error(at_row(e, rows)))
+                })?),
+                Output::Stokes(p) | Output::Parameters(p) => {
+                    Batch::Stokes(scatter(&groups, self.len(), |m, rows| {
+                        let g: Vec<Geometry> = rows.iter().map(|&k| geometries[k]).collect();
+                        m.stokes_many_in(&g, &p.stokes(), self.basis, progress)
+                            .map_err(|e| basis_error(at_row(e, rows)))
+                    })?)
+                }
             }
         } else {
             Batch::None
         };
         Ok(Evaluation { plan: self, batch })
     }
+}
+
+impl EvalPlan<'_> {
+    /// Each model with the positions of the geometries it evaluates, in order.
+    fn groups(&self) -> Vec<(&Model, Vec<usize>)> {
+        let models = self.models();
+        match &self.models {
+            Models::Built { of_row, .. } if !of_row.is_empty() => {
+                let mut rows = vec![Vec::new(); models.len()];
+                for (k, &m) in of_row.iter().enumerate() {
+                    rows[m].push(k);
+                }
+                models.iter().zip(rows).collect()
+            }
+            _ => vec![(&models[0], (0..self.len()).collect())],
+        }
+    }
+}
+
+/// A basis error of a batch, at the position of its geometry among all the plan's.
+fn at_row(mut e: crate::polar::BasisRowError, rows: &[usize]) -> crate::polar::BasisRowError {
+    e.index = rows[e.index];
+    e
+}
+
+/// The results of each group's `estimate`, put back in the order of the plan's
+/// geometries (`len` of them).
+fn scatter<T: Copy, E>(
+    groups: &[(&Model, Vec<usize>)],
+    len: usize,
+    estimate: impl Fn(&Model, &[usize]) -> Result<Vec<T>, E>,
+) -> Result<Vec<T>, E> {
+    if let [(model, _)] = groups {
+        return estimate(model, &(0..len).collect::<Vec<_>>());
+    }
+    let mut out: Vec<Option<T>> = vec![None; len];
+    for (model, rows) in groups {
+        for (value, &k) in estimate(model, rows)?.into_iter().zip(rows) {
+            out[k] = Some(value);
+        }
+    }
+    Ok(out
+        .into_iter()
+        .map(|v| v.expect("every geometry is in one group"))
+        .collect())
 }
 
 impl Evaluation<'_> {
@@ -597,8 +822,8 @@ impl Evaluation<'_> {
         };
         let estimate = || match &self.batch {
             Batch::Mueller(e) => e[k],
-            _ if plan.stderr => change.estimate(&plan.model.estimate(g)),
-            _ => Estimate::exact(change.mueller(&plan.model.mueller(g))),
+            _ if plan.stderr => change.estimate(&plan.model_of(k).estimate(g)),
+            _ => Estimate::exact(change.mueller(&plan.model_of(k).mueller(g))),
         };
         // Stokes vectors come from the model's estimate whether or not errors are asked
         // for: its exact zeros are +0 where a lone component's matrix may hold −0, which
@@ -608,7 +833,7 @@ impl Evaluation<'_> {
         let stokes = |s_in: &Stokes| match &self.batch {
             Batch::Stokes(s) => s[k],
             _ => change
-                .estimate(&plan.model.estimate(g))
+                .estimate(&plan.model_of(k).estimate(g))
                 .stokes_estimate(s_in),
         };
         let value = match plan.output {

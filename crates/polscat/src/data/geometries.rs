@@ -88,7 +88,13 @@ fn geometries_from_bytes(
     let (table, rdr) = Table::open(bytes, origin)?;
     let cols = table.geometry_columns()?;
     let start = usize::try_from(rdr.position().byte()).map_or(bytes.len(), |b| b.min(bytes.len()));
-    match geometries_parallel(&bytes[start..], table.headers.len(), cols, chunk_bytes) {
+    // The parallel parser reads the angles only; a file with a wavelength per row is read
+    // by the serial reader.
+    let parallel = match table.wavelength {
+        None => geometries_parallel(&bytes[start..], table.headers.len(), cols, chunk_bytes),
+        Some(_) => None,
+    };
+    match parallel {
         Some(rows) if !rows.is_empty() => Ok(rows),
         _ => geometries_serial(&table, rdr, cols, bytes),
     }

@@ -29,6 +29,9 @@ pub struct FitRequest {
     pub filters: Vec<RowFilter>,
     /// The solver's iteration limit.
     pub max_iterations: usize,
+    /// The vacuum wavelength (µm) of the data rows without a `wavelength` column
+    /// (`None`: the model file's).
+    pub wavelength: Option<f64>,
 }
 
 impl FitRequest {
@@ -44,7 +47,15 @@ impl FitRequest {
             basis: Basis::Psps,
             filters: Vec::new(),
             max_iterations: 200,
+            wavelength: None,
         }
+    }
+
+    /// The same request with the model evaluated at `wavelength` (µm) where a data row
+    /// gives none ([`ScanFit::with_wavelength`]).
+    pub fn with_wavelength(mut self, wavelength: Option<f64>) -> Self {
+        self.wavelength = wavelength;
+        self
     }
 
     /// The same request with another default incident polarization.
@@ -112,8 +123,9 @@ impl FitJob {
             let kept: Vec<String> = request.filters.iter().map(|f| f.to_string()).collect();
             data.origin = format!("{} where {}", data.origin, kept.join(" and "));
         }
-        let problem =
-            ScanFit::new(&text, &model_origin, &data, &request.free)?.with_basis(request.basis)?;
+        let problem = ScanFit::new(&text, &model_origin, &data, &request.free)?
+            .with_wavelength(request.wavelength)?
+            .with_basis(request.basis)?;
         Ok(FitJob {
             problem,
             model_origin,

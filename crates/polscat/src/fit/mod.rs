@@ -188,6 +188,14 @@ pub struct ScanFit {
     mode: crate::geometry::Mode,
     basis: Basis,
     table: toml::Table,
+    /// The wavelength (µm) of the rows without one of their own (`None`: the model
+    /// file's).
+    wavelength: Option<f64>,
+    /// The distinct wavelengths of the rows (`None`: `wavelength`), in order of first
+    /// appearance; the model is built once at each per evaluation.
+    wavelengths: Vec<Option<f64>>,
+    /// The index into `wavelengths` of each point.
+    wavelength_of: Vec<usize>,
     params: Vec<FreeParameter>,
     points: Vec<Point>,
     residual_count: usize,
@@ -352,20 +360,52 @@ impl ScanFit {
             });
         }
         quantities.sort_by_key(|q| Quantity::all().iter().position(|a| a == q));
-        ScanFit {
+        let mut wavelengths: Vec<Option<f64>> = Vec::new();
+        let wavelength_of = points
+            .iter()
+            .map(|p| {
+                let w = p.row.wavelength;
+                let bits = |x: &Option<f64>| x.map(f64::to_bits);
+                match wavelengths.iter().position(|v| bits(v) == bits(&w)) {
+                    Some(i) => i,
+                    None => {
+                        wavelengths.push(w);
+                        wavelengths.len() - 1
+                    }
+                }
+            })
+            .collect();
+        let fit = ScanFit {
             model_text: model_text.to_string(),
             model_origin: model_origin.to_string(),
             data_origin: data.origin.clone(),
             mode,
             basis: Basis::Psps,
             table,
+            wavelength: None,
+            wavelengths,
+            wavelength_of,
             params,
             points,
             residual_count,
             quantities,
             notes,
-        }
-        .with_basis(Basis::Psps)
+        };
+        // The model must build at every wavelength of the data.
+        fit.models_at(&fit.start())?;
+        fit.with_basis(Basis::Psps)
+    }
+
+    /// The problem with the model evaluated at `wavelength` (µm) for the data rows
+    /// without a `wavelength` column (`None`: at the model file's `wavelength`).
+    ///
+    /// # Errors
+    /// [`FitError::Config`] for a wavelength out of range or outside a table the model
+    /// names.
+    pub fn with_wavelength(mut self, wavelength: Option<f64>) -> Result<Self, FitError> {
+        self.wavelength = wavelength;
+        self.models_at(&self.start())?;
+        Ok(self)
     }
 
     /// The problem with `basis` as the polarization basis of the data rows that do not
@@ -442,7 +482,37 @@ impl ScanFit {
     /// [`FitError::Config`] if `x` is outside the keys' ranges.
     pub fn model_at(&self, x: &[f64]) -> Result<Model, FitError> {
         let t = params::apply(&self.table, &self.params, x);
-        Ok(config::model_from_table(&t, &self.model_origin)?)
+        Ok(config::model_from_table_at(
+            &t,
+            &self.model_origin,
+            self.wavelength,
+        )?)
+    }
+
+    /// The models with the free parameters set to `x`, one per distinct wavelength of
+    /// the data rows (in the order of [`ScanFit::wavelengths`]).
+    ///
+    /// # Errors
+    /// [`FitError::Config`] if `x` is outside the keys' ranges, or a wavelength outside a
+    /// table the model names.
+    pub fn models_at(&self, x: &[f64]) -> Result<Vec<Model>, FitError> {
+        let t = params::apply(&self.table, &self.params, x);
+        self.wavelengths
+            .iter()
+            .map(|w| {
+                Ok(config::model_from_table_at(
+                    &t,
+                    &self.model_origin,
+                    w.or(self.wavelength),
+                )?)
+            })
+            .collect()
+    }
+
+    /// The distinct wavelengths (µm) the data rows are evaluated at, in order of first
+    /// appearance (`None`: the rows without a `wavelength`, at the problem's wavelength).
+    pub fn wavelengths(&self) -> &[Option<f64>] {
+        &self.wavelengths
     }
 
     /// The model file's text with the free parameters set to `x`, comments and layout kept.
@@ -470,8 +540,7 @@ impl ScanFit {
     /// # Errors
     /// As [`ScanFit::model_at`].
     pub fn compare(&self, x: &[f64]) -> Result<Vec<Comparison>, FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
         let mut out = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
             let pp = PolarizationParameters::of(&(e.value * p.s_in));
@@ -499,13 +568,37 @@ impl ScanFit {
     /// by point in parallel; Monte Carlo models as one batch, so that each incident side is
     /// drawn once per angle of incidence rather than once per point (the numbers are the
     /// same either way).
-    fn estimates(&self, model: &Model) -> Vec<Estimate> {
+    ///
+    /// Each point is evaluated with the model of its wavelength (`models` as
+    /// [`ScanFit::models_at`] gives them); a point's numbers do not depend on the other
+    /// points of its batch.
+    fn estimates(&self, models: &[Model]) -> Vec<Estimate> {
+        if let [model] = models {
+            return Self::estimates_of(model, &self.points.iter().collect::<Vec<_>>());
+        }
+        let mut out: Vec<Option<Estimate>> = vec![None; self.points.len()];
+        for (i, model) in models.iter().enumerate() {
+            let rows: Vec<usize> = (0..self.points.len())
+                .filter(|&k| self.wavelength_of[k] == i)
+                .collect();
+            let points: Vec<&Point> = rows.iter().map(|&k| &self.points[k]).collect();
+            for (e, &k) in Self::estimates_of(model, &points).into_iter().zip(&rows) {
+                out[k] = Some(e);
+            }
+        }
+        out.into_iter()
+            .map(|e| e.expect("every point has a wavelength"))
+            .collect()
+    }
+
+    /// One model's estimates at `points`.
+    fn estimates_of(model: &Model, points: &[&Point]) -> Vec<Estimate> {
         if model.is_monte_carlo() {
-            let geometries: Vec<_> = self.points.iter().map(|p| p.geometry).collect();
-            let changes: Vec<_> = self.points.iter().map(|p| p.change).collect();
+            let geometries: Vec<_> = points.iter().map(|p| p.geometry).collect();
+            let changes: Vec<_> = points.iter().map(|p| p.change).collect();
             return model.estimate_many_changed(&geometries, &changes, &|_| {});
         }
-        self.points
+        points
             .par_iter()
             .with_min_len(8)
             .map(|p| p.change.estimate(&model.estimate(&p.geometry)))
@@ -518,8 +611,7 @@ impl ScanFit {
         &self,
         x: &[f64],
     ) -> Result<(DVector<f64>, DVector<f64>), FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
         let mut r = Vec::with_capacity(self.residual_count);
         let mut m = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
@@ -553,8 +645,7 @@ impl LeastSquares for ScanFit {
     }
 
     fn residuals(&self, x: &[f64]) -> Result<DVector<f64>, FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
         let mut r = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
             let pp = PolarizationParameters::of(&(e.value * p.s_in));
