@@ -225,7 +225,7 @@ pub fn of_fit(
             }
         }
     }
-    let wavelengths = problem.wavelengths();
+    let wavelengths = problem.data_wavelengths();
     let (lo, hi) = (wavelengths[0], wavelengths[wavelengths.len() - 1]);
     for (i, key, label) in dispersions {
         let coefficients: Vec<f64> = fitted

@@ -178,8 +178,6 @@ struct Point {
     line: u64,
     /// The change of the model's Mueller matrix into the point's basis.
     change: BasisChange,
-    /// Which of [`ScanFit::wavelengths`] the point was measured at.
-    wavelength: usize,
     terms: Vec<Term>,
 }
 
@@ -192,8 +190,16 @@ pub struct ScanFit {
     mode: crate::geometry::Mode,
     basis: Basis,
     table: toml::Table,
-    /// The distinct wavelengths of the data (µm), increasing; one model is built for each.
-    wavelengths: Vec<f64>,
+    /// The wavelength (µm) of the rows without one of their own (`None`: the model
+    /// file's).
+    wavelength: Option<f64>,
+    /// The model file's `wavelength` (or the default), µm.
+    file_wavelength: f64,
+    /// The distinct wavelengths of the rows (`None`: `wavelength`), in order of first
+    /// appearance; the model is built once at each per evaluation.
+    wavelengths: Vec<Option<f64>>,
+    /// The index into `wavelengths` of each point.
+    wavelength_of: Vec<usize>,
     params: Vec<FreeParameter>,
     points: Vec<Point>,
     residual_count: usize,
@@ -278,19 +284,20 @@ impl ScanFit {
             .get("wavelength")
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
             .unwrap_or(crate::dispersion::DEFAULT_WAVELENGTH);
-        let row_wavelength = |_p: &crate::data::MeasuredPoint| file_wavelength;
-        let mut wavelengths: Vec<f64> = Vec::new();
+        // The distinct wavelengths of the data, for parameters freed at each (`@each`).
+        let mut data_wavelengths: Vec<f64> = Vec::new();
         for p in &data.points {
-            let w = row_wavelength(p);
-            if !wavelengths.iter().any(|&v| params::same_wavelength(v, w)) {
-                wavelengths.push(w);
+            let w = p.row.wavelength.unwrap_or(file_wavelength);
+            if !data_wavelengths
+                .iter()
+                .any(|&v| params::same_wavelength(v, w))
+            {
+                data_wavelengths.push(w);
             }
         }
-        if wavelengths.is_empty() {
-            wavelengths.push(file_wavelength);
-        }
-        wavelengths.sort_by(f64::total_cmp);
-        let (params, mut notes) = params::resolve(&table, model_origin, free, &wavelengths)?;
+        data_wavelengths.sort_by(f64::total_cmp);
+        let (params, mut notes) =
+            params::resolve(&table, model_origin, free, &data_wavelengths)?;
 
         let mut points = Vec::with_capacity(data.points.len());
         let mut unweighted = BTreeMap::new();
@@ -338,10 +345,6 @@ impl ScanFit {
                     file_basis: p.basis,
                     line: p.line,
                     change: BasisChange::identity(),
-                    wavelength: wavelengths
-                        .iter()
-                        .position(|&v| params::same_wavelength(v, row_wavelength(p)))
-                        .expect("every row's wavelength is listed"),
                     terms,
                 });
             }
@@ -379,21 +382,77 @@ impl ScanFit {
             });
         }
         quantities.sort_by_key(|q| Quantity::all().iter().position(|a| a == q));
-        ScanFit {
+        let mut wavelengths: Vec<Option<f64>> = Vec::new();
+        let wavelength_of = points
+            .iter()
+            .map(|p| {
+                let w = p.row.wavelength;
+                let bits = |x: &Option<f64>| x.map(f64::to_bits);
+                match wavelengths.iter().position(|v| bits(v) == bits(&w)) {
+                    Some(i) => i,
+                    None => {
+                        wavelengths.push(w);
+                        wavelengths.len() - 1
+                    }
+                }
+            })
+            .collect();
+        let fit = ScanFit {
             model_text: model_text.to_string(),
             model_origin: model_origin.to_string(),
             data_origin: data.origin.clone(),
             mode,
             basis: Basis::Psps,
             table,
+            wavelength: None,
+            file_wavelength,
             wavelengths,
+            wavelength_of,
             params,
             points,
             residual_count,
             quantities,
             notes,
+        };
+        // The model must build at every wavelength of the data.
+        fit.models_at(&fit.start())?;
+        fit.with_basis(Basis::Psps)
+    }
+
+    /// The problem with the model evaluated at `wavelength` (µm) for the data rows
+    /// without a `wavelength` column (`None`: at the model file's `wavelength`).
+    ///
+    /// # Errors
+    /// [`FitError::Config`] for a wavelength out of range or outside a table the model
+    /// names.
+    pub fn with_wavelength(mut self, wavelength: Option<f64>) -> Result<Self, FitError> {
+        let (old, new) = (
+            self.lambda(&None),
+            wavelength.unwrap_or(self.file_wavelength),
+        );
+        if self.wavelengths.contains(&None) && !params::same_wavelength(old, new) {
+            // The parameters freed per wavelength that served the rows without one now
+            // serve them at the new wavelength.
+            let taken = self.data_wavelengths();
+            for p in &mut self.params {
+                if p.wavelength.is_some_and(|w| params::same_wavelength(w, old)) {
+                    if taken.iter().any(|&w| params::same_wavelength(w, new)) {
+                        return Err(FitError::Path {
+                            path: p.path.clone(),
+                            message: format!(
+                                "the rows without a wavelength are now at {new} µm, which other rows have too: give every row its wavelength"
+                            ),
+                        });
+                    }
+                    p.wavelength = Some(new);
+                    let base = p.path.split('@').next().unwrap_or(&p.path).to_string();
+                    p.path = format!("{base}@{new}");
+                }
+            }
         }
-        .with_basis(Basis::Psps)
+        self.wavelength = wavelength;
+        self.models_at(&self.start())?;
+        Ok(self)
     }
 
     /// The problem with `basis` as the polarization basis of the data rows that do not
@@ -464,46 +523,64 @@ impl ScanFit {
         self.residual_count
     }
 
-    /// The distinct wavelengths of the data (µm), increasing: those of the rows'
-    /// `wavelength` column, or the model file's own for rows without one.
-    pub fn wavelengths(&self) -> &[f64] {
-        &self.wavelengths
-    }
-
-    /// The model with the free parameters set to `x`, at the first of
-    /// [`ScanFit::wavelengths`] (the only one, for data at one wavelength).
+    /// The model with the free parameters set to `x`.
     ///
     /// # Errors
     /// [`FitError::Config`] if `x` is outside the keys' ranges.
     pub fn model_at(&self, x: &[f64]) -> Result<Model, FitError> {
-        self.model_at_wavelength(x, 0)
-    }
-
-    /// The model with the free parameters set to `x` at wavelength `self.wavelengths()[w]`:
-    /// the shared parameters and that wavelength's own (`PATH@each`) written into the
-    /// model file's table, which is then read at that wavelength (its dispersions and
-    /// tables evaluated there).
-    ///
-    /// # Errors
-    /// [`FitError::Config`] if `x` is outside the keys' ranges, or a dispersion gives a
-    /// value out of range at that wavelength.
-    pub fn model_at_wavelength(&self, x: &[f64], w: usize) -> Result<Model, FitError> {
-        let lambda = self.wavelengths[w];
-        let t = params::apply(&self.table, &self.params, x, Some(lambda));
+        let t = params::apply(&self.table, &self.params, x, Some(self.lambda(&None)));
         Ok(config::model_from_table_at(
             &t,
             &self.model_origin,
-            Some(lambda),
+            self.wavelength,
         )?)
     }
 
-    /// The model at every wavelength of the data, in [`ScanFit::wavelengths`] order.
+    /// The models with the free parameters set to `x`, one per distinct wavelength of
+    /// the data rows (in the order of [`ScanFit::wavelengths`]).
     ///
     /// # Errors
-    /// As [`ScanFit::model_at_wavelength`].
-    fn models_at(&self, x: &[f64]) -> Result<Vec<Model>, FitError> {
-        (0..self.wavelengths.len())
-            .map(|w| self.model_at_wavelength(x, w))
+    /// [`FitError::Config`] if `x` is outside the keys' ranges, or a wavelength outside a
+    /// table the model names.
+    pub fn models_at(&self, x: &[f64]) -> Result<Vec<Model>, FitError> {
+        self.wavelengths
+            .iter()
+            .map(|w| {
+                // The shared parameters and those freed at this wavelength (`@each`).
+                let t = params::apply(&self.table, &self.params, x, Some(self.lambda(w)));
+                Ok(config::model_from_table_at(
+                    &t,
+                    &self.model_origin,
+                    w.or(self.wavelength),
+                )?)
+            })
+            .collect()
+    }
+
+    /// The distinct wavelengths (µm) the data rows are evaluated at, in order of first
+    /// appearance (`None`: the rows without a `wavelength`, at the problem's wavelength).
+    pub fn wavelengths(&self) -> &[Option<f64>] {
+        &self.wavelengths
+    }
+
+    /// The wavelength (µm) an entry of [`ScanFit::wavelengths`] stands for.
+    fn lambda(&self, w: &Option<f64>) -> f64 {
+        w.or(self.wavelength).unwrap_or(self.file_wavelength)
+    }
+
+    /// The distinct wavelengths (µm) of the data, increasing: the rows' own, and the
+    /// problem's for the rows without one.
+    pub fn data_wavelengths(&self) -> Vec<f64> {
+        let mut out: Vec<f64> = self.wavelengths.iter().map(|w| self.lambda(w)).collect();
+        out.sort_by(f64::total_cmp);
+        out
+    }
+
+    /// The wavelength (µm) of each point, in data order.
+    fn point_wavelengths(&self) -> Vec<f64> {
+        self.wavelength_of
+            .iter()
+            .map(|&i| self.lambda(&self.wavelengths[i]))
             .collect()
     }
 
@@ -533,14 +610,15 @@ impl ScanFit {
     /// As [`ScanFit::model_at`].
     pub fn compare(&self, x: &[f64]) -> Result<Vec<Comparison>, FitError> {
         let estimates = self.estimates(&self.models_at(x)?);
+        let lambdas = self.point_wavelengths();
         let mut out = Vec::with_capacity(self.residual_count);
-        for (p, e) in self.points.iter().zip(&estimates) {
+        for ((p, e), &wavelength) in self.points.iter().zip(&estimates).zip(&lambdas) {
             let pp = PolarizationParameters::of(&(e.value * p.s_in));
             for t in &p.terms {
                 let compared = predicted(t.quantity, e, &pp);
                 out.push(Comparison {
                     row: p.row,
-                    wavelength: self.wavelengths[p.wavelength],
+                    wavelength,
                     polarization: p.polarization,
                     quantity: t.quantity,
                     measured: t.measured,
@@ -557,30 +635,44 @@ impl ScanFit {
         Ok(out)
     }
 
-    /// The models' estimates at every point, each by its wavelength's model and in its
-    /// point's basis: closed forms point by point in parallel; Monte Carlo models as one
-    /// batch per wavelength, so that each incident side is drawn once per angle of
-    /// incidence rather than once per point (the numbers are the same either way).
+    /// The model's estimates at every point, each in its point's basis: closed forms point
+    /// by point in parallel; Monte Carlo models as one batch, so that each incident side is
+    /// drawn once per angle of incidence rather than once per point (the numbers are the
+    /// same either way).
+    ///
+    /// Each point is evaluated with the model of its wavelength (`models` as
+    /// [`ScanFit::models_at`] gives them); a point's numbers do not depend on the other
+    /// points of its batch.
     fn estimates(&self, models: &[Model]) -> Vec<Estimate> {
-        if models.iter().any(Model::is_monte_carlo) {
-            let mut out = vec![Estimate::exact(crate::polar::Mueller::zeros()); self.points.len()];
-            for (w, model) in models.iter().enumerate() {
-                let at: Vec<usize> = (0..self.points.len())
-                    .filter(|&k| self.points[k].wavelength == w)
-                    .collect();
-                let geometries: Vec<_> = at.iter().map(|&k| self.points[k].geometry).collect();
-                let changes: Vec<_> = at.iter().map(|&k| self.points[k].change).collect();
-                let estimates = model.estimate_many_changed(&geometries, &changes, &|_| {});
-                for (k, e) in at.into_iter().zip(estimates) {
-                    out[k] = e;
-                }
-            }
-            return out;
+        if let [model] = models {
+            return Self::estimates_of(model, &self.points.iter().collect::<Vec<_>>());
         }
-        self.points
+        let mut out: Vec<Option<Estimate>> = vec![None; self.points.len()];
+        for (i, model) in models.iter().enumerate() {
+            let rows: Vec<usize> = (0..self.points.len())
+                .filter(|&k| self.wavelength_of[k] == i)
+                .collect();
+            let points: Vec<&Point> = rows.iter().map(|&k| &self.points[k]).collect();
+            for (e, &k) in Self::estimates_of(model, &points).into_iter().zip(&rows) {
+                out[k] = Some(e);
+            }
+        }
+        out.into_iter()
+            .map(|e| e.expect("every point has a wavelength"))
+            .collect()
+    }
+
+    /// One model's estimates at `points`.
+    fn estimates_of(model: &Model, points: &[&Point]) -> Vec<Estimate> {
+        if model.is_monte_carlo() {
+            let geometries: Vec<_> = points.iter().map(|p| p.geometry).collect();
+            let changes: Vec<_> = points.iter().map(|p| p.change).collect();
+            return model.estimate_many_changed(&geometries, &changes, &|_| {});
+        }
+        points
             .par_iter()
             .with_min_len(8)
-            .map(|p| p.change.estimate(&models[p.wavelength].estimate(&p.geometry)))
+            .map(|p| p.change.estimate(&model.estimate(&p.geometry)))
             .collect()
     }
 

@@ -199,14 +199,20 @@ pub fn fit(
     }
 
     let mut chi2_by_quantity = BTreeMap::new();
-    let mut by_wavelength = vec![(0.0, 0usize); problem.wavelengths.len()];
+    // χ² and the number of values at each distinct wavelength, increasing.
+    let wavelengths = problem.data_wavelengths();
+    let mut by_wavelength = vec![(0.0, 0usize); wavelengths.len()];
     let mut k = 0;
-    for p in &problem.points {
+    for (p, lambda) in problem.points.iter().zip(problem.point_wavelengths()) {
+        let w = wavelengths
+            .iter()
+            .position(|&v| super::params::same_wavelength(v, lambda))
+            .expect("every point's wavelength is listed");
         for t in &p.terms {
             let r2 = min.residuals[k] * min.residuals[k];
             *chi2_by_quantity.entry(t.quantity.column()).or_insert(0.0) += r2;
-            by_wavelength[p.wavelength].0 += r2;
-            by_wavelength[p.wavelength].1 += 1;
+            by_wavelength[w].0 += r2;
+            by_wavelength[w].1 += 1;
             k += 1;
         }
     }
@@ -215,19 +221,20 @@ pub fn fit(
         .iter()
         .filter(|p| p.wavelength.is_none())
         .count() as f64;
-    let chi2_by_wavelength = problem
-        .wavelengths
+    let chi2_by_wavelength = wavelengths
         .iter()
         .zip(&by_wavelength)
         .map(|(&wavelength, &(chi2, residuals))| {
             let own = problem
                 .params
                 .iter()
-                .filter(|p| p.wavelength.is_some_and(|w| super::params::same_wavelength(w, wavelength)))
+                .filter(|p| {
+                    p.wavelength
+                        .is_some_and(|w| super::params::same_wavelength(w, wavelength))
+                })
                 .count() as f64;
-            let dof = residuals as f64
-                - own
-                - shared * residuals as f64 / problem.residual_count as f64;
+            let dof =
+                residuals as f64 - own - shared * residuals as f64 / problem.residual_count as f64;
             WavelengthChi2 {
                 wavelength,
                 chi2,
