@@ -45,7 +45,11 @@ fn the_red_paint_is_red_off_the_highlight_and_whitens_in_it() {
         "--plot",
         png.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(out.stdout.is_empty());
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
     let (header, rows) = table(&std::fs::read_to_string(&csv).unwrap());
@@ -69,7 +73,10 @@ fn the_red_paint_is_red_off_the_highlight_and_whitens_in_it() {
             // The binder's white reflection dominates: almost no chroma.
             assert!(r[a] < 5.0 && r[b] < 2.0, "{r:?}");
         } else if far {
-            assert!(r[a] > 30.0 && r[b] > 15.0 && r[red] > 2.0 * r[green], "{r:?}");
+            assert!(
+                r[a] > 30.0 && r[b] > 15.0 && r[red] > 2.0 * r[green],
+                "{r:?}"
+            );
         }
     }
 }
@@ -77,11 +84,7 @@ fn the_red_paint_is_red_off_the_highlight_and_whitens_in_it() {
 #[test]
 fn a_wavelength_of_the_colour_grid_outside_a_table_is_an_error_and_nothing_is_written() {
     let dir = scratch("range");
-    std::fs::write(
-        dir.join("rho.csv"),
-        "wavelength,value\n0.4,0.1\n0.7,0.6\n",
-    )
-    .unwrap();
+    std::fs::write(dir.join("rho.csv"), "wavelength,value\n0.4,0.1\n0.7,0.6\n").unwrap();
     let model = dir.join("short.toml");
     std::fs::write(
         &model,
@@ -130,7 +133,11 @@ fn a_lambertian_white_has_luminance_100_and_the_white_point_of_d65() {
         "--step",
         "10",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let (header, rows) = table(&String::from_utf8(out.stdout).unwrap());
     assert_eq!(rows.len(), 5);
     for r in &rows {

@@ -116,7 +116,8 @@ pub struct Lab {
 impl Srgb {
     /// The encoded colour in 8 bits per component, `round(255 c)`.
     pub fn bytes(&self) -> [u8; 3] {
-        self.encoded.map(|c| (255.0 * c).round().clamp(0.0, 255.0) as u8)
+        self.encoded
+            .map(|c| (255.0 * c).round().clamp(0.0, 255.0) as u8)
     }
 }
 
@@ -221,7 +222,11 @@ impl Xyz {
                 t / (3.0 * D * D) + 4.0 / 29.0
             }
         }
-        let (fx, fy, fz) = (f(self.x / white.x), f(self.y / white.y), f(self.z / white.z));
+        let (fx, fy, fz) = (
+            f(self.x / white.x),
+            f(self.y / white.y),
+            f(self.z / white.z),
+        );
         Lab {
             l: 116.0 * fy - 16.0,
             a: 500.0 * (fx - fy),

@@ -74,7 +74,10 @@ type Panel = (&'static str, Vec<(&'static str, Vec<f64>)>);
 
 impl Drawing for ColorFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        (self.px(760.0), self.px(40.0 + 2.0 * 60.0 + 3.0 * 170.0 + 30.0))
+        (
+            self.px(760.0),
+            self.px(40.0 + 2.0 * 60.0 + 3.0 * 170.0 + 30.0),
+        )
     }
 
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
@@ -88,6 +91,8 @@ impl Drawing for ColorFigure<'_> {
         let (strips, panels) = rest.split_vertically(self.px(120.0));
         let (x0, x1) = self.x_range();
         let left = self.px(84.0);
+        // The swatches line up with the panels' plotting areas (their 16 px margin and
+        // 84 px labels).
         let right = self.px(20.0);
         let half = self.half_width();
         let (as_is, at_one_luminance) = strips.split_vertically(self.px(60.0));
@@ -107,7 +112,7 @@ impl Drawing for ColorFigure<'_> {
         ];
         for (area, label, rgb) in swatches {
             let mut chart = ChartBuilder::on(area)
-                .margin_left(left)
+                .margin_left(left + self.px(16.0))
                 .margin_right(right)
                 .margin_top(self.px(4.0))
                 .margin_bottom(self.px(4.0))
@@ -158,6 +163,7 @@ impl Drawing for ColorFigure<'_> {
             let pad = ((hi - lo) * 0.08).max(1e-3 * hi.abs().max(1.0));
             let last = k + 1 == areas.len();
             let mut chart = ChartBuilder::on(area)
+                .margin_left(self.px(16.0))
                 .margin_right(right)
                 .margin_top(self.px(6.0))
                 .x_label_area_size(self.px(if last { 40.0 } else { 8.0 }))

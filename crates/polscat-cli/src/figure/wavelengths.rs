@@ -113,10 +113,7 @@ impl Drawing for WavelengthFigure {
             caption.draw_text(
                 line,
                 &self.font(11.0),
-                (
-                    self.px(12.0) as i32,
-                    self.px(4.0 + 18.0 * k as f64) as i32,
-                ),
+                (self.px(12.0) as i32, self.px(4.0 + 18.0 * k as f64) as i32),
             )?;
         }
         let (x0, x1) = self.x_range();
@@ -134,6 +131,7 @@ impl Drawing for WavelengthFigure {
             let pad = ((hi - lo) * 0.12).max(1e-3 * hi.abs().max(1e-3));
             let last = k + 1 == areas.len();
             let mut chart = ChartBuilder::on(area)
+                .margin_left(self.px(16.0))
                 .margin_right(self.px(20.0))
                 .margin_top(self.px(6.0))
                 .x_label_area_size(self.px(if last { 40.0 } else { 8.0 }))

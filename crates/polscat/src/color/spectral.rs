@@ -204,8 +204,8 @@ pub struct ColorRow {
 
 /// The column names of [`ColorRow::values`].
 pub const COLOR_COLUMNS: [&str; 17] = [
-    "theta_i", "theta_s", "phi_s", "X", "Y", "Z", "x", "y", "L", "a", "b", "R_linear",
-    "G_linear", "B_linear", "R", "G", "B",
+    "theta_i", "theta_s", "phi_s", "X", "Y", "Z", "x", "y", "L", "a", "b", "R_linear", "G_linear",
+    "B_linear", "R", "G", "B",
 ];
 
 impl ColorRow {
@@ -318,7 +318,10 @@ slopes = { distribution = "gaussian", rms = 0.2 }
             for r in &rows {
                 let i = (model.mueller(&r.geometry.geometry) * pol.stokes())[0];
                 let y = 100.0 * std::f64::consts::PI * i;
-                assert!((r.color.xyz.y - y).abs() < 1e-10 * y.max(1.0), "{pol}: {r:?}");
+                assert!(
+                    (r.color.xyz.y - y).abs() < 1e-10 * y.max(1.0),
+                    "{pol}: {r:?}"
+                );
             }
         }
     }

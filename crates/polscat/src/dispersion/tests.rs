@@ -247,7 +247,10 @@ fn the_wavelength_must_be_a_positive_number_of_micrometres() {
 fn an_inline_table_is_the_same_as_its_file() {
     let dir = scratch(
         "inline",
-        &[("albedo.csv", "wavelength,value\n0.4,0.2\n0.6,0.8\n0.7,0.9\n")],
+        &[(
+            "albedo.csv",
+            "wavelength,value\n0.4,0.2\n0.6,0.8\n0.7,0.9\n",
+        )],
     );
     let files = context(&dir);
     let from_file = parse_scalar(&value("{ table = \"albedo.csv\" }"), "albedo", &files).unwrap();

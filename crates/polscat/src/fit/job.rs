@@ -244,7 +244,12 @@ pub fn summary(problem: &ScanFit, r: &FitReport) -> String {
         let by: Vec<String> = r
             .chi2_by_wavelength
             .iter()
-            .map(|w| format!("{} µm {:.3} (χ²/dof {:.4})", w.wavelength, w.chi2, w.reduced_chi2))
+            .map(|w| {
+                format!(
+                    "{} µm {:.3} (χ²/dof {:.4})",
+                    w.wavelength, w.chi2, w.reduced_chi2
+                )
+            })
             .collect();
         s += &format!("  χ² by wavelength: {}\n", by.join(", "));
     }

@@ -296,8 +296,7 @@ impl ScanFit {
             }
         }
         data_wavelengths.sort_by(f64::total_cmp);
-        let (params, mut notes) =
-            params::resolve(&table, model_origin, free, &data_wavelengths)?;
+        let (params, mut notes) = params::resolve(&table, model_origin, free, &data_wavelengths)?;
 
         let mut points = Vec::with_capacity(data.points.len());
         let mut unweighted = BTreeMap::new();
@@ -435,7 +434,9 @@ impl ScanFit {
             // serve them at the new wavelength.
             let taken = self.data_wavelengths();
             for p in &mut self.params {
-                if p.wavelength.is_some_and(|w| params::same_wavelength(w, old)) {
+                if p.wavelength
+                    .is_some_and(|w| params::same_wavelength(w, old))
+                {
                     if taken.iter().any(|&w| params::same_wavelength(w, new)) {
                         return Err(FitError::Path {
                             path: p.path.clone(),

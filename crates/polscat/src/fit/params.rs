@@ -75,13 +75,17 @@ impl fmt::Display for ParamPath {
 /// `KEY.cauchy[J]`, if `text` is one.
 fn cauchy_key(text: &str) -> Option<Result<ParamKey, &'static str>> {
     let (key, rest) = text.split_once(".cauchy[")?;
-    let index = rest.strip_suffix(']').and_then(|i| i.trim().parse::<usize>().ok());
+    let index = rest
+        .strip_suffix(']')
+        .and_then(|i| i.trim().parse::<usize>().ok());
     Some(match index {
         Some(index) if index < 3 && is_key(key) => Ok(ParamKey::Cauchy {
             key: key.to_string(),
             index,
         }),
-        Some(_) if is_key(key) => Err("a Cauchy dispersion has coefficients [0], [1], [2] (A, B, C)"),
+        Some(_) if is_key(key) => {
+            Err("a Cauchy dispersion has coefficients [0], [1], [2] (A, B, C)")
+        }
         _ => Err("expected KEY.cauchy[J], J the 0-based coefficient"),
     })
 }
@@ -123,9 +127,7 @@ impl FromStr for ParamPath {
         let key = match rest {
             "slopes.rms" => ParamKey::SlopesRms,
             "" => return Err(bad("no key after the component")),
-            k if cauchy_key(k).is_some() => cauchy_key(k)
-                .expect("checked")
-                .map_err(bad)?,
+            k if cauchy_key(k).is_some() => cauchy_key(k).expect("checked").map_err(bad)?,
             k if k.starts_with("slopes.") => {
                 return Err(bad(
                     "only slopes.rms can be fitted (the distribution is a name)",
@@ -346,7 +348,10 @@ fn value_at(
 ) -> Option<f64> {
     let ParamKey::Key(k) = key else { return None };
     let v = component.get(k)?;
-    crate::dispersion::parse_scalar(v, k, files).ok()?.at(lambda).ok()
+    crate::dispersion::parse_scalar(v, k, files)
+        .ok()?
+        .at(lambda)
+        .ok()
 }
 
 /// Why `key` of component `index` cannot be fitted as one value shared by every
@@ -432,7 +437,8 @@ pub fn resolve(
                         continue;
                     }
                     if let Ok(r) = key_range(type_of(c), &spec.path.key) {
-                        if let Some(m) = dispersion_of(c, i, &spec.path.key, spec.path.wavelengths) {
+                        if let Some(m) = dispersion_of(c, i, &spec.path.key, spec.path.wavelengths)
+                        {
                             return Err(bad_path(m));
                         }
                         if range.is_some_and(|known: Range| known != r) {
@@ -489,8 +495,7 @@ pub fn resolve(
             && matches!(spec.path.key, ParamKey::Cauchy { .. })
         {
             return Err(bad_path(
-                "a dispersion's coefficient serves every wavelength; free it without @each"
-                    .into(),
+                "a dispersion's coefficient serves every wavelength; free it without @each".into(),
             ));
         }
         let lambdas: Vec<Option<f64>> = match spec.path.wavelengths {
@@ -814,7 +819,13 @@ reflectance = 0.05
                 .to_string();
             assert!(e.contains("component[1].n is a dispersion"), "{path}: {e}");
         }
-        assert!(resolve(&table, "red", &["component[0].n".parse().unwrap()], &[0.633]).is_ok());
+        assert!(resolve(
+            &table,
+            "red",
+            &["component[0].n".parse().unwrap()],
+            &[0.633]
+        )
+        .is_ok());
     }
 
     #[test]
@@ -881,7 +892,10 @@ reflectance = 0.5
         let n = &t["component"][0]["n"]["cauchy"];
         assert_eq!((n[0].as_float(), n[1].as_float()), (Some(1.5), Some(0.01)));
         let out = edit_model_text(DISPERSIVE, &p, &[1.5, 0.01]).unwrap();
-        assert!(out.contains("n = { cauchy = [1.5, 0.01] }   # binder"), "{out}");
+        assert!(
+            out.contains("n = { cauchy = [1.5, 0.01] }   # binder"),
+            "{out}"
+        );
         crate::config::parse_model(&out, "fitted").unwrap();
     }
 
