@@ -148,3 +148,31 @@ fn a_lambertian_white_has_luminance_100_and_the_white_point_of_d65() {
     }
     assert_eq!(rows[0][column(&header, "phi_s")], 270.0);
 }
+
+#[test]
+fn a_geometry_file_gives_the_colours_of_its_rows_whatever_its_wavelength_column() {
+    let dir = scratch("geometry");
+    let with = dir.join("with.csv");
+    std::fs::write(
+        &with,
+        "wavelength,theta_i,theta_s,phi_s\n0.5,45,-30,0\n0.7,45,45,0\n",
+    )
+    .unwrap();
+    let model = examples().join("red-paint-spectral.toml");
+    let run = |args: &[&str]| {
+        let mut all = vec!["color", model.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let out = polscat(&all);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let from_file = run(&["--geometry", with.to_str().unwrap()]);
+    let (_, rows) = table(&from_file);
+    assert_eq!(rows.len(), 2);
+    let scan = run(&["--incidence", "45", "--scan", "-30:45:75"]);
+    assert_eq!(from_file, scan);
+}

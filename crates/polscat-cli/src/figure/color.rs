@@ -69,6 +69,9 @@ impl<'a> ColorFigure<'a> {
     }
 }
 
+/// The 8-bit sRGB a swatch strip shows for a row.
+type Swatch = dyn Fn(&ColorRow) -> [u8; 3];
+
 /// One line panel: its label and series `(label, values per row)`.
 type Panel = (&'static str, Vec<(&'static str, Vec<f64>)>);
 
@@ -96,7 +99,7 @@ impl Drawing for ColorFigure<'_> {
         let right = self.px(20.0);
         let half = self.half_width();
         let (as_is, at_one_luminance) = strips.split_vertically(self.px(60.0));
-        let swatches: [(&DrawingArea<DB, Shift>, &str, &dyn Fn(&ColorRow) -> [u8; 3]); 2] = [
+        let swatches: [(&DrawingArea<DB, Shift>, &str, &Swatch); 2] = [
             (&as_is, "sRGB", &|r: &ColorRow| r.color.srgb.bytes()),
             (&at_one_luminance, "at Y = 20", &|r: &ColorRow| {
                 let xyz = r.color.xyz;

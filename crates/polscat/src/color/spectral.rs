@@ -109,7 +109,8 @@ impl SpectralModel {
     /// the BRDF at every wavelength of the grid, as a radiance factor `π I`, integrated to
     /// XYZ ([`ColorWeights::xyz_of_brdf`]). `progress(k)` is called each time `k` more
     /// geometry evaluations are done, of [`SpectralModel::distinct_count`] × the number of
-    /// geometries.
+    /// geometries. A `wavelength` of a geometry row is not used: the colour is a sum over
+    /// every wavelength of the grid.
     ///
     /// # Errors
     /// [`PlanError`] naming the first invalid geometry.
@@ -119,6 +120,14 @@ impl SpectralModel {
         polarization: Polarization,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<ColorRow>, PlanError> {
+        // The colour sums over every wavelength: a geometry file's own wavelength column
+        // has no part in it.
+        let geometries = match geometries {
+            Geometries::Rows(rows) => {
+                Geometries::Rows(rows.into_iter().map(|r| r.with_wavelength(None)).collect())
+            }
+            g => g,
+        };
         let request = EvalRequest::new(geometries, Output::Stokes(polarization));
         let incident = polarization.stokes()[0];
         let mut spectra: Vec<Vec<f64>> = Vec::with_capacity(self.models.len());

@@ -639,7 +639,7 @@ pub fn edit_model_text(
                 message: e.to_string(),
             })?;
     // The per-wavelength values of each (component, key), in wavelength order.
-    let mut spectra: Vec<((usize, ParamKey), Vec<(f64, f64)>)> = Vec::new();
+    let mut spectra: Vec<(Target, Vec<(f64, f64)>)> = Vec::new();
     for (p, &x) in params.iter().zip(values) {
         let x = tidy(x);
         for (i, key) in &p.targets {
@@ -669,6 +669,9 @@ pub fn edit_model_text(
     }
     Ok(doc.to_string())
 }
+
+/// A key of one component: its index and the key.
+type Target = (usize, ParamKey);
 
 /// Sets `key` of component `i` in the document to `value`, keeping the old value's
 /// comments and spacing.
