@@ -47,5 +47,5 @@ def test_bad_arguments_raise_value_error():
         polscat.color(WHITE, 30.0, 0.0, 0.0, step=7)
     with pytest.raises(ValueError, match="model"):
         polscat.color(3, 30.0, 0.0, 0.0)
-    with pytest.raises(ValueError, match="theta_i"):
+    with pytest.raises(ValueError, match="incidence"):
         polscat.color(WHITE, 95.0, 0.0, 0.0)

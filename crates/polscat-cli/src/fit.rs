@@ -18,8 +18,9 @@ pub struct FitArgs {
     /// m00 … m33, each with an optional *_err column.
     pub data: PathBuf,
     /// A free parameter: component[I].KEY, component[I].slopes.rms, or a bare KEY tied
-    /// across every component that has it; optionally =LO:HI bounds (default: the key's
-    /// valid range). Repeat for more.
+    /// across every component that has it; KEY.cauchy[J] for coefficient J of a Cauchy
+    /// dispersion; a trailing @each for one value per wavelength of the data; optionally
+    /// =LO:HI bounds (default: the key's valid range). Repeat for more.
     #[arg(
         long = "free",
         value_name = "PATH[=LO:HI]",
