@@ -48,12 +48,16 @@ class Model:
         stderr: Literal[False] = False,
         out: _Array | None = None,
         basis: _Basis = "psps",
+        wavelength: _Angles | None = None,
     ) -> _Array:
         """The Mueller-matrix BRDF (or BTDF) in sr^-1, shape ``(..., 4, 4)`` with
         ``M[..., r, c]`` the element ``m_rc``, in the polarization basis ``basis``
         (``psps``, the s/p basis; ``xyxy``; ``plane``, of scattering: THEORY.md Sec. 12;
         ``plane`` at exact forward or back scattering raises ``ValueError``); written into
-        ``out`` (a C-contiguous float64 array of that shape) if given."""
+        ``out`` (a C-contiguous float64 array of that shape) if given. ``wavelength``
+        (µm, broadcast with the angles) evaluates each geometry with the model built at
+        its wavelength (once per distinct value) instead of the model file's; a
+        wavelength outside a table the model names raises ``ValueError`` naming it."""
     @overload
     def mueller(
         self,
@@ -63,6 +67,7 @@ class Model:
         *,
         stderr: Literal[True],
         basis: _Basis = "psps",
+        wavelength: _Angles | None = None,
     ) -> tuple[_Array, _Array]:
         """The Mueller-matrix BRDF and the standard error of each element."""
     @overload
@@ -76,6 +81,7 @@ class Model:
         stderr: Literal[False] = False,
         out: _Array | None = None,
         basis: _Basis = "psps",
+        wavelength: _Angles | None = None,
     ) -> _Array:
         """The scattered Stokes vector ``(I, Q, U, V)`` in sr^-1 for unit incident light of
         the given polarization (``s``, ``p``, ``45``, ``-45``, ``R``, ``L``,
@@ -91,6 +97,7 @@ class Model:
         *,
         stderr: Literal[True],
         basis: _Basis = "psps",
+        wavelength: _Angles | None = None,
     ) -> tuple[_Array, _Array]:
         """The scattered Stokes vector and its standard errors."""
     def parameters(
@@ -102,6 +109,7 @@ class Model:
         *,
         stderr: bool = False,
         basis: _Basis = "psps",
+        wavelength: _Angles | None = None,
     ) -> dict[str, _Array]:
         """``brdf`` (sr^-1), ``eta`` (degrees from s towards p), ``dop`` and ``docp`` of the
         scattered light, arrays of the broadcast shape; with ``stderr=True`` also
@@ -144,6 +152,7 @@ def fit(
     polarization: _Polarization | None = None,
     max_iterations: int = 200,
     basis: _Basis = "psps",
+    wavelength: float | None = None,
 ) -> FitResult:
     """Fits a model file to a measured data file, as ``polscat fit MODEL DATA --free ...``.
 
@@ -152,7 +161,9 @@ def fit(
     component, tied. ``polarization`` (default ``45``) is the incident state of data rows
     without a ``polarization`` column, ``basis`` (default ``psps``) the polarization basis
     of rows without a ``basis`` column: the model is converted into it (THEORY.md
-    Sec. 12)."""
+    Sec. 12). ``wavelength`` (µm, as ``--wavelength``) is the wavelength of data rows
+    without a ``wavelength`` column (default: the model file's); rows with one are
+    compared with the model at theirs."""
 
 def export_pbsdf(
     model: Model | str | dict[str, object],

@@ -11,13 +11,13 @@
 
 use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
 use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
-use polscat::config::{model_from_table, parse_model};
+use polscat::config::ModelSource;
 use polscat::eval::{
     EvalPlan, EvalRequest, Geometries as GeometrySource, Output, PlanError, Row, Value,
 };
 use polscat::fit::{FitJob, FitRequest, FreeSpec};
 use polscat::integrate;
-use polscat::{load_model, Basis, GeometryError, Polarization};
+use polscat::{Basis, GeometryError, Polarization};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -75,16 +75,27 @@ fn plan_error(e: PlanError, shape: &[usize]) -> PyErr {
             "basis: {error}, at index {:?}",
             unravel(index, shape)
         )),
+        PlanError::Model {
+            index,
+            wavelength,
+            error,
+        } if !shape.is_empty() => value_error(format!(
+            "wavelength {wavelength} µm, at index {:?}: {error}",
+            unravel(index, shape)
+        )),
+        PlanError::Model { error, .. } => value_error(error),
         e => value_error(e),
     }
 }
 
-/// Broadcast angle arrays (degrees), flattened in row-major order.
+/// Broadcast angle arrays (degrees), and wavelengths (µm) if given, flattened in
+/// row-major order.
 struct Geometries {
     shape: Vec<usize>,
     theta_i: Vec<f64>,
     theta_s: Vec<f64>,
     phi_s: Vec<f64>,
+    wavelength: Option<Vec<f64>>,
 }
 
 /// An angle argument: a Python number (taken directly, the fast path of one-geometry
@@ -120,19 +131,31 @@ impl Geometries {
         theta_i: &Bound<'_, PyAny>,
         theta_s: &Bound<'_, PyAny>,
         phi_s: &Bound<'_, PyAny>,
+        wavelength: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let (a, b, c) = (
             Angles::extract(theta_i)?,
             Angles::extract(theta_s)?,
             Angles::extract(phi_s)?,
         );
+        let w = wavelength.map(Angles::extract).transpose()?;
         let (a, b, c) = (a.view(), b.view(), c.view());
-        let shape = broadcast_shape(&[a.shape(), b.shape(), c.shape()]).ok_or_else(|| {
+        let w = w.as_ref().map(Angles::view);
+        let mut shapes = vec![a.shape(), b.shape(), c.shape()];
+        shapes.extend(w.as_ref().map(|w| w.shape()));
+        let shape = broadcast_shape(&shapes).ok_or_else(|| {
+            let names = if w.is_some() {
+                "theta_i, theta_s, phi_s and wavelength"
+            } else {
+                "theta_i, theta_s and phi_s"
+            };
             value_error(format!(
-                "theta_i, theta_s and phi_s do not broadcast together: shapes {:?}, {:?}, {:?}",
-                a.shape(),
-                b.shape(),
-                c.shape()
+                "{names} do not broadcast together: shapes {}",
+                shapes
+                    .iter()
+                    .map(|s| format!("{s:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ))
         })?;
         let n: usize = shape.iter().product();
@@ -152,6 +175,7 @@ impl Geometries {
             theta_i: flat(&a),
             theta_s: flat(&b),
             phi_s: flat(&c),
+            wavelength: w.as_ref().map(flat),
             shape,
         })
     }
@@ -170,7 +194,7 @@ impl Geometries {
     fn evaluate<'py, F>(
         self,
         py: Python<'py>,
-        model: &polscat::Model,
+        model: &Model,
         tails: &[&[usize]],
         output: Output,
         stderr: bool,
@@ -242,7 +266,12 @@ impl Geometries {
         )
         .with_stderr(stderr)
         .with_basis(basis);
-        let plan = EvalPlan::new(model, request).map_err(&reshaped)?;
+        // With wavelengths, the model is built once per distinct wavelength from its source.
+        let plan = match self.wavelength {
+            None => EvalPlan::new(&model.inner, request),
+            Some(w) => EvalPlan::from_source(&model.source, request.with_wavelengths(w)),
+        }
+        .map_err(&reshaped)?;
         let invalid = AtomicBool::new(false);
         // A Monte Carlo model is estimated in one batch, as `polscat eval` does: the
         // incident side is then drawn once per angle of incidence, and Stokes vectors are
@@ -395,6 +424,17 @@ fn toml_table(d: &Bound<'_, PyDict>, prefix: &str) -> PyResult<toml::Table> {
 #[pyclass(module = "polscat", frozen)]
 struct Model {
     inner: polscat::Model,
+    /// The model file it was built from, to build it at other wavelengths.
+    source: ModelSource,
+}
+
+impl Model {
+    fn of_source(source: ModelSource) -> PyResult<Self> {
+        Ok(Model {
+            inner: source.model().map_err(value_error)?,
+            source,
+        })
+    }
 }
 
 #[pymethods]
@@ -402,18 +442,14 @@ impl Model {
     /// Reads and validates a model file (TOML).
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<Self> {
-        Ok(Model {
-            inner: load_model(&path).map_err(value_error)?,
-        })
+        Model::of_source(ModelSource::load(&path).map_err(value_error)?)
     }
 
     /// Parses and validates model-file text; `origin` names it in error messages.
     #[staticmethod]
     #[pyo3(signature = (text, origin = "<string>"))]
     fn from_toml(text: &str, origin: &str) -> PyResult<Self> {
-        Ok(Model {
-            inner: parse_model(text, origin).map_err(value_error)?,
-        })
+        Model::of_source(ModelSource::parse(text, origin).map_err(value_error)?)
     }
 
     /// Builds a model from a dict shaped like a model file: an optional "mode" and a
@@ -421,9 +457,7 @@ impl Model {
     #[staticmethod]
     fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<Self> {
         let table = toml_table(d, "")?;
-        Ok(Model {
-            inner: model_from_table(&table, "<dict>").map_err(value_error)?,
-        })
+        Model::of_source(ModelSource::from_table(table, "<dict>").map_err(value_error)?)
     }
 
     /// "reflection" (a BRDF) or "transmission" (a BTDF).
@@ -454,8 +488,10 @@ impl Model {
     /// element m_rc, in the polarization basis `basis` ("psps", the s/p basis; "xyxy";
     /// "plane", of scattering: THEORY.md Sec. 12); with stderr=True, a pair
     /// (M, standard errors). `out`, a C-contiguous float64 array of that shape, receives
-    /// the result instead of a new array (and is returned).
-    #[pyo3(signature = (theta_i, theta_s, phi_s, *, stderr = false, out = None, basis = "psps"))]
+    /// the result instead of a new array (and is returned). `wavelength` (µm, broadcast
+    /// with the angles) evaluates each geometry with the model built at its wavelength
+    /// (once per distinct value) instead of at the model file's.
+    #[pyo3(signature = (theta_i, theta_s, phi_s, *, stderr = false, out = None, basis = "psps", wavelength = None))]
     // The Python signature: three angle arrays and keyword options.
     #[allow(clippy::too_many_arguments)]
     fn mueller<'py>(
@@ -467,9 +503,10 @@ impl Model {
         stderr: bool,
         out: Option<&Bound<'py, PyAny>>,
         basis: &str,
+        wavelength: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let basis = parse_basis(basis)?;
-        let g = Geometries::new(theta_i, theta_s, phi_s)?;
+        let g = Geometries::new(theta_i, theta_s, phi_s, wavelength)?;
         let tails: &[&[usize]] = if stderr {
             &[&[4, 4], &[4, 4]]
         } else {
@@ -477,7 +514,7 @@ impl Model {
         };
         let arrays = g.evaluate(
             py,
-            &self.inner,
+            self,
             tails,
             Output::Mueller,
             stderr,
@@ -500,8 +537,8 @@ impl Model {
     /// given polarization, shape (..., 4); with stderr=True, a pair (S, standard errors).
     /// `out`, a C-contiguous float64 array of that shape, receives the result instead of
     /// a new array (and is returned). The incident state and the result are in the basis
-    /// `basis`, as for `mueller`.
-    #[pyo3(signature = (theta_i, theta_s, phi_s, polarization = None, *, stderr = false, out = None, basis = "psps"))]
+    /// `basis`, as for `mueller`; `wavelength` as for `mueller`.
+    #[pyo3(signature = (theta_i, theta_s, phi_s, polarization = None, *, stderr = false, out = None, basis = "psps", wavelength = None))]
     // The Python signature: three angle arrays and keyword options.
     #[allow(clippy::too_many_arguments)]
     fn stokes<'py>(
@@ -514,14 +551,15 @@ impl Model {
         stderr: bool,
         out: Option<&Bound<'py, PyAny>>,
         basis: &str,
+        wavelength: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let basis = parse_basis(basis)?;
         let output = Output::Stokes(self::polarization(polarization)?);
-        let g = Geometries::new(theta_i, theta_s, phi_s)?;
+        let g = Geometries::new(theta_i, theta_s, phi_s, wavelength)?;
         let tails: &[&[usize]] = if stderr { &[&[4], &[4]] } else { &[&[4]] };
         let arrays = g.evaluate(
             py,
-            &self.inner,
+            self,
             tails,
             output,
             stderr,
@@ -544,8 +582,8 @@ impl Model {
     /// given polarization: a dict of arrays of the broadcast shape, "brdf" (sr⁻¹), "eta"
     /// (principal angle of polarization, degrees from s towards p), "dop" and "docp"; with
     /// stderr=True also "brdf_se", "eta_se", "dop_se" and "docp_se". The incident state
-    /// and `eta` are in the basis `basis`, as for `mueller`.
-    #[pyo3(signature = (theta_i, theta_s, phi_s, polarization = None, *, stderr = false, basis = "psps"))]
+    /// and `eta` are in the basis `basis`, as for `mueller`; `wavelength` as for `mueller`.
+    #[pyo3(signature = (theta_i, theta_s, phi_s, polarization = None, *, stderr = false, basis = "psps", wavelength = None))]
     // The Python signature: three angle arrays and keyword options.
     #[allow(clippy::too_many_arguments)]
     fn parameters<'py>(
@@ -557,15 +595,16 @@ impl Model {
         polarization: Option<&Bound<'py, PyAny>>,
         stderr: bool,
         basis: &str,
+        wavelength: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let basis = parse_basis(basis)?;
         let output = Output::Parameters(self::polarization(polarization)?);
-        let g = Geometries::new(theta_i, theta_s, phi_s)?;
+        let g = Geometries::new(theta_i, theta_s, phi_s, wavelength)?;
         const SCALAR: &[usize] = &[];
         let tails: &[&[usize]] = if stderr { &[SCALAR; 8] } else { &[SCALAR; 4] };
         let out = g.evaluate(
             py,
-            &self.inner,
+            self,
             tails,
             output,
             stderr,
@@ -709,9 +748,14 @@ impl FitResult {
 /// adjusted to minimize chi-square over every quantity in the data, weighted by its _err
 /// columns. `polarization` is the incident state of rows without a polarization column,
 /// `basis` the polarization basis of rows without a basis column (as `--basis`: the model
-/// is converted into it). Returns a FitResult (fitted model, its text, the report).
+/// is converted into it). `wavelength` (µm) is the wavelength of the rows without a
+/// wavelength column (as `--wavelength`; default: the model file's); rows with one are
+/// compared with the model at theirs. Returns a FitResult (fitted model, its text, the
+/// report).
 #[pyfunction]
-#[pyo3(signature = (model, data, free, *, polarization = None, max_iterations = 200, basis = "psps"))]
+#[pyo3(signature = (model, data, free, *, polarization = None, max_iterations = 200, basis = "psps", wavelength = None))]
+// The Python signature: the files, the free parameters and keyword options.
+#[allow(clippy::too_many_arguments)]
 fn fit(
     py: Python<'_>,
     model: PathBuf,
@@ -720,6 +764,7 @@ fn fit(
     polarization: Option<&Bound<'_, PyAny>>,
     max_iterations: usize,
     basis: &str,
+    wavelength: Option<f64>,
 ) -> PyResult<FitResult> {
     let basis = parse_basis(basis)?;
     let pol = match polarization {
@@ -733,14 +778,17 @@ fn fit(
                 .map_err(|e| value_error(format!("free: {e}")))
         })
         .collect::<PyResult<Vec<_>>>()?;
+    let origin = model.display().to_string();
     let request = FitRequest::new(model, data, specs)
+        .with_wavelength(wavelength)
         .with_polarization(pol)
         .with_basis(basis)
         .with_max_iterations(max_iterations);
     let outcome = py
         .detach(|| FitJob::prepare(&request)?.run(|_| {}))
         .map_err(value_error)?;
-    let inner = outcome.fitted_model().map_err(value_error)?;
+    let source = ModelSource::parse(&outcome.fitted_text, &origin).map_err(value_error)?;
+    let fitted_model = Model::of_source(source)?;
     let report = py
         .import("json")?
         .call_method1("loads", (outcome.report_json(),))?
@@ -748,7 +796,7 @@ fn fit(
         .unbind();
     let fitted = outcome.fitted_text;
     Ok(FitResult {
-        model: Py::new(py, Model { inner })?,
+        model: Py::new(py, fitted_model)?,
         toml: fitted,
         report,
     })
