@@ -557,24 +557,15 @@ impl Model {
         let output = Output::Stokes(self::polarization(polarization)?);
         let g = Geometries::new(theta_i, theta_s, phi_s, wavelength)?;
         let tails: &[&[usize]] = if stderr { &[&[4], &[4]] } else { &[&[4]] };
-        let arrays = g.evaluate(
-            py,
-            self,
-            tails,
-            output,
-            stderr,
-            basis,
-            out,
-            |row, j, o| {
-                let Value::Stokes(s) = &row.value else {
-                    unreachable!("a Stokes plan gives Stokes vectors")
-                };
-                o[0][4 * j..4 * j + 4].copy_from_slice(s.value.as_slice());
-                if let Some(o) = o.get_mut(1) {
-                    o[4 * j..4 * j + 4].copy_from_slice(s.stderr.as_slice());
-                }
-            },
-        )?;
+        let arrays = g.evaluate(py, self, tails, output, stderr, basis, out, |row, j, o| {
+            let Value::Stokes(s) = &row.value else {
+                unreachable!("a Stokes plan gives Stokes vectors")
+            };
+            o[0][4 * j..4 * j + 4].copy_from_slice(s.value.as_slice());
+            if let Some(o) = o.get_mut(1) {
+                o[4 * j..4 * j + 4].copy_from_slice(s.stderr.as_slice());
+            }
+        })?;
         pair_or_single(py, arrays)
     }
 
@@ -602,31 +593,22 @@ impl Model {
         let g = Geometries::new(theta_i, theta_s, phi_s, wavelength)?;
         const SCALAR: &[usize] = &[];
         let tails: &[&[usize]] = if stderr { &[SCALAR; 8] } else { &[SCALAR; 4] };
-        let out = g.evaluate(
-            py,
-            self,
-            tails,
-            output,
-            stderr,
-            basis,
-            None,
-            |row, j, o| {
-                let Value::Parameters {
-                    value: p, stderr, ..
-                } = &row.value
-                else {
-                    unreachable!("a parameter plan gives parameters")
-                };
-                for (k, x) in [p.brdf, p.eta, p.dop, p.docp].into_iter().enumerate() {
-                    o[k][j] = x;
+        let out = g.evaluate(py, self, tails, output, stderr, basis, None, |row, j, o| {
+            let Value::Parameters {
+                value: p, stderr, ..
+            } = &row.value
+            else {
+                unreachable!("a parameter plan gives parameters")
+            };
+            for (k, x) in [p.brdf, p.eta, p.dop, p.docp].into_iter().enumerate() {
+                o[k][j] = x;
+            }
+            if let Some(pe) = stderr {
+                for (k, x) in [pe.brdf, pe.eta, pe.dop, pe.docp].into_iter().enumerate() {
+                    o[4 + k][j] = x;
                 }
-                if let Some(pe) = stderr {
-                    for (k, x) in [pe.brdf, pe.eta, pe.dop, pe.docp].into_iter().enumerate() {
-                        o[4 + k][j] = x;
-                    }
-                }
-            },
-        )?;
+            }
+        })?;
         let names = [
             "brdf", "eta", "dop", "docp", "brdf_se", "eta_se", "dop_se", "docp_se",
         ];
