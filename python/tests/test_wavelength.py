@@ -22,7 +22,7 @@ reflectance = 0.6
 
 def at(wavelength):
     """The same model file read at another wavelength."""
-    return polscat.Model.from_toml(PAINT.replace("wavelength = 0.55", f"wavelength = {wavelength!r}"))
+    return polscat.Model.from_toml(PAINT.replace("wavelength = 0.55", f"wavelength = {float(wavelength)!r}"))
 
 
 def test_a_wavelength_array_broadcasts_with_the_angles_like_numpy():
@@ -64,7 +64,7 @@ def test_wavelengths_that_do_not_broadcast_or_lie_outside_a_table_raise(tmp_path
         'slopes = { distribution = "gaussian", rms = 0.2 }\n'
     )
     tabled = polscat.Model.from_file(path)
-    with pytest.raises(ValueError, match=r"binder\.csv.*|index \[1\]"):
+    with pytest.raises(ValueError, match=r"index \[1\].*binder\.csv"):
         tabled.mueller(30.0, np.array([10.0, 20.0]), 0.0, wavelength=np.array([0.5, 0.9]))
     with pytest.raises(ValueError, match="wavelength"):
         tabled.mueller(30.0, 10.0, 0.0, wavelength=-1.0)
