@@ -18,20 +18,26 @@ const FIT_COLOR: usize = 0;
 
 /// The fitted model of `q`: a curve on a dense grid of the scan when every point lies in
 /// the plane of incidence at one incidence angle with one incident polarization (a line),
-/// else its values at the measured geometries (crosses).
+/// else its values at the measured geometries (crosses). The line is the model at the
+/// scan's wavelength; a scan whose rows hold several wavelengths is drawn as crosses.
 fn curve(
     q: Quantity,
     points: &[&Comparison],
-    model: &polscat::Model,
+    problem: &ScanFit,
+    values: &[f64],
     x_range: (f64, f64),
-) -> PanelSeries {
+) -> anyhow::Result<PanelSeries> {
     let first = points[0];
     let in_plane = |c: &Comparison| c.row.geometry.phi_s.sin().abs() < 1e-9;
     let one_scan = points.iter().all(|c| {
-        in_plane(c) && c.row.theta_i == first.row.theta_i && c.polarization == first.polarization
+        in_plane(c)
+            && c.row.theta_i == first.row.theta_i
+            && c.polarization == first.polarization
+            && c.row.wavelength.map(f64::to_bits) == first.row.wavelength.map(f64::to_bits)
     });
     let s_in = first.polarization.stokes();
-    if one_scan {
+    Ok(if one_scan {
+        let model = problem.model_at_wavelength(values, first.row.wavelength)?;
         let (lo, hi) = x_range;
         let n = 400;
         let line = (0..=n)
@@ -56,7 +62,7 @@ fn curve(
                 .collect(),
             mark: Mark::Cross { color: FIT_COLOR },
         }
-    }
+    })
 }
 
 /// The figure of a finished fit.
@@ -103,7 +109,7 @@ pub fn fit_figure(problem: &ScanFit, report: &FitReport) -> anyhow::Result<Figur
         panels.push(PanelData {
             label: label_of(q, brdf_label),
             scale: scale_of(q),
-            series: vec![curve(q, &points, &model, (xmin, xmax))],
+            series: vec![curve(q, &points, problem, &values, (xmin, xmax))?],
             data: points
                 .iter()
                 .map(|c| {

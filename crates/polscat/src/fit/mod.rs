@@ -489,6 +489,24 @@ impl ScanFit {
         )?)
     }
 
+    /// The model with the free parameters set to `x` at the wavelength of a data row
+    /// (`None`: the problem's, as [`ScanFit::model_at`]).
+    ///
+    /// # Errors
+    /// As [`ScanFit::models_at`].
+    pub fn model_at_wavelength(
+        &self,
+        x: &[f64],
+        wavelength: Option<f64>,
+    ) -> Result<Model, FitError> {
+        let t = params::apply(&self.table, &self.params, x);
+        Ok(config::model_from_table_at(
+            &t,
+            &self.model_origin,
+            wavelength.or(self.wavelength),
+        )?)
+    }
+
     /// The models with the free parameters set to `x`, one per distinct wavelength of
     /// the data rows (in the order of [`ScanFit::wavelengths`]).
     ///
