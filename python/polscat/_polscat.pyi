@@ -158,7 +158,9 @@ def fit(
 
     Each entry of ``free`` is ``PATH`` or ``PATH=LO:HI``, with ``PATH`` as
     ``component[I].KEY``, ``component[I].slopes.rms``, or a bare key for that key of every
-    component, tied. ``polarization`` (default ``45``) is the incident state of data rows
+    component, tied; ``KEY.cauchy[J]`` frees coefficient ``J`` of a Cauchy dispersion and a
+    trailing ``@each`` one value per wavelength of the data (docs/src/fitting.md, "Fits
+    across wavelengths"). ``polarization`` (default ``45``) is the incident state of data rows
     without a ``polarization`` column, ``basis`` (default ``psps``) the polarization basis
     of rows without a ``basis`` column: the model is converted into it (THEORY.md
     Sec. 12). ``wavelength`` (µm, as ``--wavelength``) is the wavelength of data rows

@@ -56,7 +56,7 @@ pub fn color<'py>(
         Some(p) => parse_polarization(p)?,
     };
     let spectral = spectral_of(model, step)?;
-    let g = Geometries::new(theta_i, theta_s, phi_s)?;
+    let g = Geometries::new(theta_i, theta_s, phi_s, None)?;
     let shape = g.shape.clone();
     let source = GeometrySource::Degrees {
         theta_i: g.theta_i,

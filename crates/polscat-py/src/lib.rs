@@ -727,7 +727,9 @@ impl FitResult {
 
 /// Fits a model file to a measured data file, as `polscat fit MODEL DATA --free …`: the
 /// parameters named in `free` (each "PATH" or "PATH=LO:HI", PATH as `component[I].KEY`,
-/// `component[I].slopes.rms`, or a bare key for that key of every component, tied) are
+/// `component[I].slopes.rms`, or a bare key for that key of every component, tied;
+/// `KEY.cauchy[J]` for a Cauchy coefficient, a trailing `@each` for one value per
+/// wavelength of the data) are
 /// adjusted to minimize chi-square over every quantity in the data, weighted by its _err
 /// columns. `polarization` is the incident state of rows without a polarization column,
 /// `basis` the polarization basis of rows without a basis column (as `--basis`: the model

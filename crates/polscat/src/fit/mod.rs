@@ -547,7 +547,8 @@ impl ScanFit {
         x: &[f64],
         wavelength: Option<f64>,
     ) -> Result<Model, FitError> {
-        let t = params::apply(&self.table, &self.params, x);
+        // The shared parameters and those freed at this wavelength (`@each`).
+        let t = params::apply(&self.table, &self.params, x, Some(self.lambda(&wavelength)));
         Ok(config::model_from_table_at(
             &t,
             &self.model_origin,
