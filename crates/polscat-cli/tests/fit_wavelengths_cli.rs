@@ -77,7 +77,10 @@ fn a_fit_across_the_ptfe_wavelengths_writes_a_table_of_reflectances_and_the_figu
     assert!(summary.contains("χ² by wavelength: 0.351 µm"), "{summary}");
     let text = std::fs::read_to_string(&fitted).unwrap();
     assert!(text.contains("reflectance = { table = [[0.351, "), "{text}");
-    assert!(text.contains("# bulk") && text.contains("n = { cauchy = ["), "{text}");
+    assert!(
+        text.contains("# bulk") && text.contains("n = { cauchy = ["),
+        "{text}"
+    );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     let by = json["chi2_by_wavelength"].as_array().unwrap();
@@ -121,7 +124,10 @@ fn the_wavelength_figure_needs_a_parameter_of_each_wavelength_and_nothing_is_wri
     ]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--plot-wavelengths") && err.contains("@each"), "{err}");
+    assert!(
+        err.contains("--plot-wavelengths") && err.contains("@each"),
+        "{err}"
+    );
     assert!(!fitted.exists() && !png.exists());
     // One shared value for a dispersion is refused, naming the key and the remedies.
     let out = polscat(&[
