@@ -155,13 +155,33 @@ impl FitJob {
 }
 
 impl FitOutcome {
-    /// The fitted model.
+    /// The fitted model, at the model file's wavelength — or, when the fitted file's
+    /// per-wavelength tables (`PATH@each`) do not reach it, at the data's wavelength
+    /// nearest to it.
     ///
     /// # Errors
     /// [`ConfigError`] if the fitted file does not validate (the bounds keep every value
     /// in its key's range, so it does).
     pub fn fitted_model(&self) -> Result<Model, ConfigError> {
-        parse_model(&self.fitted_text, &self.model_origin)
+        let at_file = parse_model(&self.fitted_text, &self.model_origin);
+        let per_wavelength = self
+            .problem
+            .parameters()
+            .iter()
+            .any(|p| p.wavelength.is_some());
+        match at_file {
+            Err(_) if per_wavelength => {
+                let own = self.problem.default_wavelength();
+                let nearest = self
+                    .problem
+                    .data_wavelengths()
+                    .into_iter()
+                    .min_by(|a, b| (a - own).abs().total_cmp(&(b - own).abs()))
+                    .unwrap_or(own);
+                crate::config::parse_model_at(&self.fitted_text, &self.model_origin, Some(nearest))
+            }
+            m => m,
+        }
     }
 
     /// The report as pretty-printed JSON, ending in a newline.

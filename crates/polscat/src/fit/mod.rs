@@ -583,6 +583,12 @@ impl ScanFit {
         &self.wavelengths
     }
 
+    /// The wavelength (µm) of the rows without one of their own: `--wavelength`'s, else
+    /// the model file's.
+    pub fn default_wavelength(&self) -> f64 {
+        self.lambda(&None)
+    }
+
     /// The wavelength (µm) an entry of [`ScanFit::wavelengths`] stands for.
     fn lambda(&self, w: &Option<f64>) -> f64 {
         w.or(self.wavelength).unwrap_or(self.file_wavelength)

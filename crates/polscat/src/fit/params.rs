@@ -624,7 +624,8 @@ fn tidy(x: f64) -> f64 {
 /// the layout of the original kept (a key absent from the file, such as a default
 /// `weight`, is added to its component). A key freed per wavelength (`PATH@each`) becomes
 /// the inline table `{ table = [[λ, value], …] }` of its fitted values, linearly
-/// interpolated between the data's wavelengths.
+/// interpolated between the data's wavelengths (the fitted number, for data at one
+/// wavelength).
 ///
 /// # Errors
 /// [`FitError::Edit`] when the text is not TOML or lacks a component the parameters name.
@@ -655,6 +656,11 @@ pub fn edit_model_text(
         }
     }
     for ((i, key), mut nodes) in spectra {
+        if let [(_, x)] = nodes[..] {
+            // Data at one wavelength: the ordinary fit's number.
+            set_value(&mut doc, i, &key, toml_edit::Value::from(x))?;
+            continue;
+        }
         nodes.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut rows = toml_edit::Array::new();
         for (w, x) in nodes {
@@ -940,6 +946,14 @@ reflectance = 0.5
         let between = 0.2 + (0.5 - 0.45) / (0.6 - 0.45) * (0.7 - 0.2);
         assert_eq!((starts[0], starts[2]), (0.2, 0.7));
         assert!((starts[1] - between).abs() < 1e-12, "{starts:?}");
+    }
+
+    #[test]
+    fn a_key_freed_at_each_wavelength_of_data_at_one_is_written_as_a_number() {
+        let p = dispersive("reflectance@each", &[0.5]).unwrap();
+        assert_eq!(p[0].path, "reflectance@0.5");
+        let out = edit_model_text(DISPERSIVE, &p, &[0.3]).unwrap();
+        assert!(out.contains("reflectance = 0.3\n"), "{out}");
     }
 
     #[test]
