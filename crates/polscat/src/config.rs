@@ -229,7 +229,9 @@ impl ModelSource {
     /// [`ConfigError`] for a wavelength out of range or outside a table the model names.
     pub fn with_wavelength(mut self, wavelength: Option<f64>) -> Result<Self, ConfigError> {
         self.wavelength = wavelength;
-        self.model()?;
+        if wavelength.is_some() {
+            self.model()?;
+        }
         Ok(self)
     }
 
