@@ -17,9 +17,15 @@
 //! a [`PlanError::Basis`] naming its row, found by [`EvalPlan::new`] before anything is
 //! evaluated.
 //!
-//! The numbers of a row depend only on the model, the geometry, the output, the basis and
-//! whether standard errors were asked for — not on the front end, the thread count or the
-//! order in which rows are taken.
+//! A plan built from a model file ([`EvalPlan::from_source`]) evaluates each geometry at
+//! its vacuum wavelength — the request's wavelengths, else a geometry file's `wavelength`
+//! column, else the source's own — with one model built per distinct wavelength and kept
+//! for the whole evaluation (THEORY.md Sec. 14).
+//!
+//! The numbers of a row depend only on the model (at the row's wavelength), the geometry,
+//! the output, the basis and whether standard errors were asked for — not on the front
+//! end, the thread count, the order in which rows are taken or the other rows of the
+//! plan.
 //!
 //! ```
 //! use polscat::eval::{EvalPlan, EvalRequest, Geometries, Output, Value};
