@@ -29,6 +29,9 @@ pub struct FitRequest {
     pub filters: Vec<RowFilter>,
     /// The solver's iteration limit.
     pub max_iterations: usize,
+    /// The vacuum wavelength (µm) of the data rows without a `wavelength` column
+    /// (`None`: the model file's).
+    pub wavelength: Option<f64>,
 }
 
 impl FitRequest {
@@ -44,7 +47,15 @@ impl FitRequest {
             basis: Basis::Psps,
             filters: Vec::new(),
             max_iterations: 200,
+            wavelength: None,
         }
+    }
+
+    /// The same request with the model evaluated at `wavelength` (µm) where a data row
+    /// gives none ([`ScanFit::with_wavelength`]).
+    pub fn with_wavelength(mut self, wavelength: Option<f64>) -> Self {
+        self.wavelength = wavelength;
+        self
     }
 
     /// The same request with another default incident polarization.
@@ -112,8 +123,9 @@ impl FitJob {
             let kept: Vec<String> = request.filters.iter().map(|f| f.to_string()).collect();
             data.origin = format!("{} where {}", data.origin, kept.join(" and "));
         }
-        let problem =
-            ScanFit::new(&text, &model_origin, &data, &request.free)?.with_basis(request.basis)?;
+        let problem = ScanFit::new(&text, &model_origin, &data, &request.free)?
+            .with_wavelength(request.wavelength)?
+            .with_basis(request.basis)?;
         Ok(FitJob {
             problem,
             model_origin,
@@ -143,13 +155,33 @@ impl FitJob {
 }
 
 impl FitOutcome {
-    /// The fitted model.
+    /// The fitted model, at the model file's wavelength — or, when the fitted file's
+    /// per-wavelength tables (`PATH@each`) do not reach it, at the data's wavelength
+    /// nearest to it.
     ///
     /// # Errors
     /// [`ConfigError`] if the fitted file does not validate (the bounds keep every value
     /// in its key's range, so it does).
     pub fn fitted_model(&self) -> Result<Model, ConfigError> {
-        parse_model(&self.fitted_text, &self.model_origin)
+        let at_file = parse_model(&self.fitted_text, &self.model_origin);
+        let per_wavelength = self
+            .problem
+            .parameters()
+            .iter()
+            .any(|p| p.wavelength.is_some());
+        match at_file {
+            Err(_) if per_wavelength => {
+                let own = self.problem.default_wavelength();
+                let nearest = self
+                    .problem
+                    .data_wavelengths()
+                    .into_iter()
+                    .min_by(|a, b| (a - own).abs().total_cmp(&(b - own).abs()))
+                    .unwrap_or(own);
+                crate::config::parse_model_at(&self.fitted_text, &self.model_origin, Some(nearest))
+            }
+            m => m,
+        }
     }
 
     /// The report as pretty-printed JSON, ending in a newline.
@@ -228,6 +260,19 @@ pub fn summary(problem: &ScanFit, r: &FitReport) -> String {
         .map(|(q, c)| format!("{q} {c:.3}"))
         .collect();
     s += &format!("  χ² by quantity: {}\n", by.join(", "));
+    if r.chi2_by_wavelength.len() > 1 {
+        let by: Vec<String> = r
+            .chi2_by_wavelength
+            .iter()
+            .map(|w| {
+                format!(
+                    "{} µm {:.3} (χ²/dof {:.4})",
+                    w.wavelength, w.chi2, w.reduced_chi2
+                )
+            })
+            .collect();
+        s += &format!("  χ² by wavelength: {}\n", by.join(", "));
+    }
     for i in 0..r.parameters.len() {
         for k in i + 1..r.parameters.len() {
             if let Some(c) = r.correlation[i][k] {

@@ -53,8 +53,10 @@ mod report;
 
 pub use job::{summary, FitJob, FitOutcome, FitRequest};
 pub use lm::{LeastSquares, LevenbergMarquardt, Minimum, Progress, Termination};
-pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath};
-pub use report::{fit, Comparison, FitReport, FittedParameter, MONTE_CARLO_DIFFERENCE_STEP};
+pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath, Wavelengths};
+pub use report::{
+    fit, Comparison, FitReport, FittedParameter, WavelengthChi2, MONTE_CARLO_DIFFERENCE_STEP,
+};
 
 use crate::config::{self, ConfigError};
 use crate::data::{GeometryRow, MeasuredData, Quantity};
@@ -188,6 +190,16 @@ pub struct ScanFit {
     mode: crate::geometry::Mode,
     basis: Basis,
     table: toml::Table,
+    /// The wavelength (µm) of the rows without one of their own (`None`: the model
+    /// file's).
+    wavelength: Option<f64>,
+    /// The model file's `wavelength` (or the default), µm.
+    file_wavelength: f64,
+    /// The distinct wavelengths of the rows (`None`: `wavelength`), in order of first
+    /// appearance; the model is built once at each per evaluation.
+    wavelengths: Vec<Option<f64>>,
+    /// The index into `wavelengths` of each point.
+    wavelength_of: Vec<usize>,
     params: Vec<FreeParameter>,
     points: Vec<Point>,
     residual_count: usize,
@@ -267,7 +279,24 @@ impl ScanFit {
         if free.is_empty() {
             return Err(FitError::NothingFree);
         }
-        let (params, mut notes) = params::resolve(&table, free)?;
+        // The model file's wavelength (validated above), that of rows without their own.
+        let file_wavelength = table
+            .get("wavelength")
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+            .unwrap_or(crate::dispersion::DEFAULT_WAVELENGTH);
+        // The distinct wavelengths of the data, for parameters freed at each (`@each`).
+        let mut data_wavelengths: Vec<f64> = Vec::new();
+        for p in &data.points {
+            let w = p.row.wavelength.unwrap_or(file_wavelength);
+            if !data_wavelengths
+                .iter()
+                .any(|&v| params::same_wavelength(v, w))
+            {
+                data_wavelengths.push(w);
+            }
+        }
+        data_wavelengths.sort_by(f64::total_cmp);
+        let (params, mut notes) = params::resolve(&table, model_origin, free, &data_wavelengths)?;
 
         let mut points = Vec::with_capacity(data.points.len());
         let mut unweighted = BTreeMap::new();
@@ -352,20 +381,79 @@ impl ScanFit {
             });
         }
         quantities.sort_by_key(|q| Quantity::all().iter().position(|a| a == q));
-        ScanFit {
+        let mut wavelengths: Vec<Option<f64>> = Vec::new();
+        let wavelength_of = points
+            .iter()
+            .map(|p| {
+                let w = p.row.wavelength;
+                let bits = |x: &Option<f64>| x.map(f64::to_bits);
+                match wavelengths.iter().position(|v| bits(v) == bits(&w)) {
+                    Some(i) => i,
+                    None => {
+                        wavelengths.push(w);
+                        wavelengths.len() - 1
+                    }
+                }
+            })
+            .collect();
+        let fit = ScanFit {
             model_text: model_text.to_string(),
             model_origin: model_origin.to_string(),
             data_origin: data.origin.clone(),
             mode,
             basis: Basis::Psps,
             table,
+            wavelength: None,
+            file_wavelength,
+            wavelengths,
+            wavelength_of,
             params,
             points,
             residual_count,
             quantities,
             notes,
+        };
+        // The model must build at every wavelength of the data.
+        fit.models_at(&fit.start())?;
+        fit.with_basis(Basis::Psps)
+    }
+
+    /// The problem with the model evaluated at `wavelength` (µm) for the data rows
+    /// without a `wavelength` column (`None`: at the model file's `wavelength`).
+    ///
+    /// # Errors
+    /// [`FitError::Config`] for a wavelength out of range or outside a table the model
+    /// names.
+    pub fn with_wavelength(mut self, wavelength: Option<f64>) -> Result<Self, FitError> {
+        let (old, new) = (
+            self.lambda(&None),
+            wavelength.unwrap_or(self.file_wavelength),
+        );
+        if self.wavelengths.contains(&None) && !params::same_wavelength(old, new) {
+            // The parameters freed per wavelength that served the rows without one now
+            // serve them at the new wavelength.
+            let taken = self.data_wavelengths();
+            for p in &mut self.params {
+                if p.wavelength
+                    .is_some_and(|w| params::same_wavelength(w, old))
+                {
+                    if taken.iter().any(|&w| params::same_wavelength(w, new)) {
+                        return Err(FitError::Path {
+                            path: p.path.clone(),
+                            message: format!(
+                                "the rows without a wavelength are now at {new} µm, which other rows have too: give every row its wavelength"
+                            ),
+                        });
+                    }
+                    p.wavelength = Some(new);
+                    let base = p.path.split('@').next().unwrap_or(&p.path).to_string();
+                    p.path = format!("{base}@{new}");
+                }
+            }
         }
-        .with_basis(Basis::Psps)
+        self.wavelength = wavelength;
+        self.models_at(&self.start())?;
+        Ok(self)
     }
 
     /// The problem with `basis` as the polarization basis of the data rows that do not
@@ -441,8 +529,85 @@ impl ScanFit {
     /// # Errors
     /// [`FitError::Config`] if `x` is outside the keys' ranges.
     pub fn model_at(&self, x: &[f64]) -> Result<Model, FitError> {
-        let t = params::apply(&self.table, &self.params, x);
-        Ok(config::model_from_table(&t, &self.model_origin)?)
+        let t = params::apply(&self.table, &self.params, x, Some(self.lambda(&None)));
+        Ok(config::model_from_table_at(
+            &t,
+            &self.model_origin,
+            self.wavelength,
+        )?)
+    }
+
+    /// The model with the free parameters set to `x` at the wavelength of a data row
+    /// (`None`: the problem's, as [`ScanFit::model_at`]).
+    ///
+    /// # Errors
+    /// As [`ScanFit::models_at`].
+    pub fn model_at_wavelength(
+        &self,
+        x: &[f64],
+        wavelength: Option<f64>,
+    ) -> Result<Model, FitError> {
+        // The shared parameters and those freed at this wavelength (`@each`).
+        let t = params::apply(&self.table, &self.params, x, Some(self.lambda(&wavelength)));
+        Ok(config::model_from_table_at(
+            &t,
+            &self.model_origin,
+            wavelength.or(self.wavelength),
+        )?)
+    }
+
+    /// The models with the free parameters set to `x`, one per distinct wavelength of
+    /// the data rows (in the order of [`ScanFit::wavelengths`]).
+    ///
+    /// # Errors
+    /// [`FitError::Config`] if `x` is outside the keys' ranges, or a wavelength outside a
+    /// table the model names.
+    pub fn models_at(&self, x: &[f64]) -> Result<Vec<Model>, FitError> {
+        self.wavelengths
+            .iter()
+            .map(|w| {
+                // The shared parameters and those freed at this wavelength (`@each`).
+                let t = params::apply(&self.table, &self.params, x, Some(self.lambda(w)));
+                Ok(config::model_from_table_at(
+                    &t,
+                    &self.model_origin,
+                    w.or(self.wavelength),
+                )?)
+            })
+            .collect()
+    }
+
+    /// The distinct wavelengths (µm) the data rows are evaluated at, in order of first
+    /// appearance (`None`: the rows without a `wavelength`, at the problem's wavelength).
+    pub fn wavelengths(&self) -> &[Option<f64>] {
+        &self.wavelengths
+    }
+
+    /// The wavelength (µm) of the rows without one of their own: `--wavelength`'s, else
+    /// the model file's.
+    pub fn default_wavelength(&self) -> f64 {
+        self.lambda(&None)
+    }
+
+    /// The wavelength (µm) an entry of [`ScanFit::wavelengths`] stands for.
+    fn lambda(&self, w: &Option<f64>) -> f64 {
+        w.or(self.wavelength).unwrap_or(self.file_wavelength)
+    }
+
+    /// The distinct wavelengths (µm) of the data, increasing: the rows' own, and the
+    /// problem's for the rows without one.
+    pub fn data_wavelengths(&self) -> Vec<f64> {
+        let mut out: Vec<f64> = self.wavelengths.iter().map(|w| self.lambda(w)).collect();
+        out.sort_by(f64::total_cmp);
+        out
+    }
+
+    /// The wavelength (µm) of each point, in data order.
+    fn point_wavelengths(&self) -> Vec<f64> {
+        self.wavelength_of
+            .iter()
+            .map(|&i| self.lambda(&self.wavelengths[i]))
+            .collect()
     }
 
     /// The model file's text with the free parameters set to `x`, comments and layout kept.
@@ -470,15 +635,16 @@ impl ScanFit {
     /// # Errors
     /// As [`ScanFit::model_at`].
     pub fn compare(&self, x: &[f64]) -> Result<Vec<Comparison>, FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
+        let lambdas = self.point_wavelengths();
         let mut out = Vec::with_capacity(self.residual_count);
-        for (p, e) in self.points.iter().zip(&estimates) {
+        for ((p, e), &wavelength) in self.points.iter().zip(&estimates).zip(&lambdas) {
             let pp = PolarizationParameters::of(&(e.value * p.s_in));
             for t in &p.terms {
                 let compared = predicted(t.quantity, e, &pp);
                 out.push(Comparison {
                     row: p.row,
+                    wavelength,
                     polarization: p.polarization,
                     quantity: t.quantity,
                     measured: t.measured,
@@ -499,13 +665,37 @@ impl ScanFit {
     /// by point in parallel; Monte Carlo models as one batch, so that each incident side is
     /// drawn once per angle of incidence rather than once per point (the numbers are the
     /// same either way).
-    fn estimates(&self, model: &Model) -> Vec<Estimate> {
+    ///
+    /// Each point is evaluated with the model of its wavelength (`models` as
+    /// [`ScanFit::models_at`] gives them); a point's numbers do not depend on the other
+    /// points of its batch.
+    fn estimates(&self, models: &[Model]) -> Vec<Estimate> {
+        if let [model] = models {
+            return Self::estimates_of(model, &self.points.iter().collect::<Vec<_>>());
+        }
+        let mut out: Vec<Option<Estimate>> = vec![None; self.points.len()];
+        for (i, model) in models.iter().enumerate() {
+            let rows: Vec<usize> = (0..self.points.len())
+                .filter(|&k| self.wavelength_of[k] == i)
+                .collect();
+            let points: Vec<&Point> = rows.iter().map(|&k| &self.points[k]).collect();
+            for (e, &k) in Self::estimates_of(model, &points).into_iter().zip(&rows) {
+                out[k] = Some(e);
+            }
+        }
+        out.into_iter()
+            .map(|e| e.expect("every point has a wavelength"))
+            .collect()
+    }
+
+    /// One model's estimates at `points`.
+    fn estimates_of(model: &Model, points: &[&Point]) -> Vec<Estimate> {
         if model.is_monte_carlo() {
-            let geometries: Vec<_> = self.points.iter().map(|p| p.geometry).collect();
-            let changes: Vec<_> = self.points.iter().map(|p| p.change).collect();
+            let geometries: Vec<_> = points.iter().map(|p| p.geometry).collect();
+            let changes: Vec<_> = points.iter().map(|p| p.change).collect();
             return model.estimate_many_changed(&geometries, &changes, &|_| {});
         }
-        self.points
+        points
             .par_iter()
             .with_min_len(8)
             .map(|p| p.change.estimate(&model.estimate(&p.geometry)))
@@ -518,8 +708,7 @@ impl ScanFit {
         &self,
         x: &[f64],
     ) -> Result<(DVector<f64>, DVector<f64>), FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
         let mut r = Vec::with_capacity(self.residual_count);
         let mut m = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
@@ -553,8 +742,7 @@ impl LeastSquares for ScanFit {
     }
 
     fn residuals(&self, x: &[f64]) -> Result<DVector<f64>, FitError> {
-        let model = self.model_at(x)?;
-        let estimates = self.estimates(&model);
+        let estimates = self.estimates(&self.models_at(x)?);
         let mut r = Vec::with_capacity(self.residual_count);
         for (p, e) in self.points.iter().zip(&estimates) {
             let pp = PolarizationParameters::of(&(e.value * p.s_in));
