@@ -1,6 +1,6 @@
 //! Phase functions of pigment scattering inside the binder (THEORY.md Sec. 3).
 
-use crate::polar::{mueller_of_real_jones, rotator, Mueller, RealJones, SpBasis, Vec3};
+use crate::polar::{mueller_of_real_jones, Mueller, RealJones, SpBasis, Vec3};
 use nalgebra::Vector4;
 use std::f64::consts::PI;
 
@@ -166,9 +166,11 @@ impl PhaseFunction {
 
     /// The (real) Jones matrix of Rayleigh–Gans scattering from `k₁` to `k₂` expressed
     /// between the s/p bases of the two rays, `R_out diag(1, cos θ) R_in`, together with
-    /// `cos θ`. The scattering-plane basis is `ê = unit(k₁ × k₂)`, `π̂ = unit(k × ê)`; at
-    /// `θ = 0` or `π` it takes `ê = ŝ₁`. `R_in` and `R_out` are the [`rotator`]s from the
-    /// s/p basis of `k₁` to `(ê, π̂₁)` and from `(ê, π̂₂)` to the s/p basis of `k₂`.
+    /// `cos θ` — the one Rayleigh rotation every model uses. The scattering-plane basis is
+    /// `ê = unit(k₁ × k₂)`, `π̂ = k × ê`; at `θ = 0` or `π` it takes `ê = ŝ₁`. `R_in` and
+    /// `R_out` are the [rotators](crate::polar::rotator) from the s/p basis of `k₁` to `(ê, π̂₁)` and from
+    /// `(ê, π̂₂)` to the s/p basis of `k₂`; with `(ŝ, p̂, k)` right-handed, `π̂·ŝ = −ê·p̂` and
+    /// `π̂·p̂ = ê·ŝ`, so both follow from `ê`'s components in the two bases.
     #[inline]
     pub fn rayleigh_jones(k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> (RealJones, f64) {
         let cos_theta = k1.dot(k2).clamp(-1.0, 1.0);
@@ -176,15 +178,22 @@ impl PhaseFunction {
         let len = cross.norm();
         // Below ~1e-9 the cross product has lost its direction to rounding; any ê ⊥ k₁
         // is then valid.
-        let e = if len > 1e-9 { cross / len } else { b1.s };
-        let pi1 = k1.cross(&e);
-        let pi2 = k2.cross(&e);
-        // R_out diag(1, cos θ) R_in, the diagonal folded into the second column of R_out.
-        let r_in = rotator(&e, &pi1, &b1.s, &b1.p);
-        let mut r_out = rotator(&b2.s, &b2.p, &e, &pi2);
-        r_out[(0, 1)] *= cos_theta;
-        r_out[(1, 1)] *= cos_theta;
-        (r_out * r_in, cos_theta)
+        let e = if len > 1e-9 {
+            cross * (1.0 / len)
+        } else {
+            b1.s
+        };
+        let (a, b) = (e.dot(&b1.s), e.dot(&b1.p));
+        let (c, d) = (e.dot(&b2.s), e.dot(&b2.p));
+        // R_out = [[c, −d], [d, c]] times diag(1, cos θ) R_in = [[a, b], [−b cos θ, a cos θ]].
+        let (ic, id) = (-b * cos_theta, a * cos_theta);
+        let j = RealJones::new(
+            c * a + -d * ic,
+            c * b + -d * id,
+            d * a + c * ic,
+            d * b + c * id,
+        );
+        (j, cos_theta)
     }
 
     /// The Mueller phase matrix (sr⁻¹) from `k₁` to `k₂` between their s/p bases.

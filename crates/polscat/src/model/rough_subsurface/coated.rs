@@ -7,9 +7,9 @@
 use super::crossing::Crossed;
 use super::RoughSubsurface;
 use crate::model::facet::facet_jones;
-use crate::phase::{PhaseKind, RAYLEIGH_NORM};
+use crate::phase::{PhaseFunction, PhaseKind, RAYLEIGH_NORM};
+use crate::polar::Vec3;
 use crate::polar::{mueller_of_jones, Complex, Interface, Jones, RealInterface, SpBasis};
-use crate::polar::{RealJones, Vec3};
 use crate::slope::normal_of_tilt;
 
 /// All sixteen Mueller elements of a pair, row by row.
@@ -144,21 +144,8 @@ impl RoughSubsurface {
         let mut block = [0.0; 16];
         let depolarized = match self.phase.kind {
             PhaseKind::RayleighHg | PhaseKind::Rayleigh => {
-                // R_out diag(1, cos θ) R_in in the scattering-plane basis ê = unit(k₁ × k₂),
-                // as for the bare surface ([`RoughSubsurface::pair`]).
-                let cross = k1.cross(k2);
-                let len = cross.norm();
-                let e = if len > 1e-9 {
-                    cross * (1.0 / len)
-                } else {
-                    inc.basis.s
-                };
-                let (b1, b2) = (&inc.basis, &out.basis);
-                let (a, b) = (e.dot(&b1.s), e.dot(&b1.p));
-                let (c, d) = (e.dot(&b2.s), e.dot(&b2.p));
-                let r_out = RealJones::new(c, -d, d, c);
-                let inner = RealJones::new(a, b, -b * cos_theta, a * cos_theta);
-                let middle = (r_out * inner).map(|x| Complex::new(x, 0.0));
+                let (rayleigh, _) = PhaseFunction::rayleigh_jones(k1, &inc.basis, k2, &out.basis);
+                let middle = rayleigh.map(|x| Complex::new(x, 0.0));
                 let j = out.jones * middle * inc.jones;
                 let scale = if self.phase.kind == PhaseKind::Rayleigh {
                     self.single_factor * RAYLEIGH_NORM * depth

@@ -5,7 +5,7 @@
 
 use super::RoughSubsurface;
 use crate::model::facet::facet_projections;
-use crate::phase::{PhaseKind, RAYLEIGH_NORM};
+use crate::phase::{PhaseFunction, PhaseKind, RAYLEIGH_NORM};
 use crate::polar::{RealInterface, RealJones, SpBasis, Vec3};
 use crate::slope::normal_of_tilt;
 
@@ -212,23 +212,8 @@ impl RoughSubsurface {
         let depolarized;
         match self.phase.kind {
             PhaseKind::RayleighHg | PhaseKind::Rayleigh => {
-                // R_out diag(1, cos θ) R_in in the scattering-plane basis ê = unit(k₁ × k₂).
-                let cross = k1.cross(k2);
-                let len = cross.norm();
-                let e = if len > 1e-9 {
-                    cross * (1.0 / len)
-                } else {
-                    inc.basis.s
-                };
-                // With π̂ = k × ê and (ŝ, p̂, k) right-handed, π̂·ŝ = −ê·p̂ and π̂·p̂ = ê·ŝ:
-                // both rotators follow from ê's components in the two s/p bases.
-                let (b1, b2) = (&inc.basis, &out.basis);
-                let (a, b) = (e.dot(&b1.s), e.dot(&b1.p));
-                let (c, d) = (e.dot(&b2.s), e.dot(&b2.p));
-                let r_out = RealJones::new(c, -d, d, c);
-                // diag(1, cos θ) R_in, R_in = [[a, b], [−b, a]].
-                let inner = RealJones::new(a, b, -b * cos_theta, a * cos_theta);
-                let j = mul(&out.jones, &mul(&mul(&r_out, &inner), &inc.jones));
+                let (rayleigh, _) = PhaseFunction::rayleigh_jones(k1, &inc.basis, k2, &out.basis);
+                let j = mul(&out.jones, &mul(&rayleigh, &inc.jones));
                 // ω/n² times the factor of M(J) in the phase matrix (THEORY.md Sec. 3).
                 let scale = if self.phase.kind == PhaseKind::Rayleigh {
                     self.single_factor * RAYLEIGH_NORM * depth
