@@ -12,7 +12,8 @@
 use crate::args;
 use crate::io::{write_atomically, write_stdout};
 use anyhow::bail;
-use polscat::{load_model, Polarization, PolarizationParameters, Stokes};
+use polscat::config::load_model_at;
+use polscat::{Polarization, PolarizationParameters, Stokes};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use std::path::PathBuf;
@@ -36,6 +37,9 @@ pub struct SynthArgs {
     /// Seed of the random stream.
     #[arg(long, default_value = "1")]
     pub seed: u64,
+    /// The wavelength to synthesize at; given, the data carry it in a `wavelength` column.
+    #[command(flatten)]
+    pub wavelength: args::WavelengthOption,
     /// Output CSV file (default: standard output).
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
@@ -47,7 +51,8 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
     if r <= 0.0 || p <= 0.0 {
         bail!("--brdf-noise and --stokes-noise must be positive (uncertainties are > 0)");
     }
-    let model = load_model(&a.model)?;
+    let wavelength = a.wavelength.wavelength;
+    let model = load_model_at(&a.model, wavelength)?;
     let rows = a.scan.rows()?;
     let geometries: Vec<_> = rows.iter().map(|r| r.geometry).collect();
     let estimates = model.estimate_many(&geometries);
@@ -57,10 +62,14 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
+    let (option, column) = match wavelength {
+        Some(w) => (format!(" --wavelength {w}"), "wavelength,"),
+        None => (String::new(), ""),
+    };
     let mut out = format!(
-        "# SYNTHETIC data, not a measurement: made by `polscat synth {model_name} --incidence {} --scan={} --polarization {pol} --brdf-noise {r} --stokes-noise {p} --seed {}`\n\
+        "# SYNTHETIC data, not a measurement: made by `polscat synth {model_name} --incidence {} --scan={} --polarization {pol} --brdf-noise {r} --stokes-noise {p} --seed {}{option}`\n\
          # (Gaussian noise on the Stokes vector: sigma_I = {r} I, sigma_Q = sigma_U = sigma_V = {p} I; _err columns are one standard deviation)\n\
-         theta_i,theta_s,phi_s,brdf,brdf_err,eta,eta_err,dop,dop_err,docp,docp_err\n",
+         {column}theta_i,theta_s,phi_s,brdf,brdf_err,eta,eta_err,dop,dop_err,docp,docp_err\n",
         a.scan.incidence, a.scan.scan, a.seed
     );
     let mut buf = zmij::Buffer::new();
@@ -76,6 +85,10 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
         for k in 0..4 {
             let z: f64 = StandardNormal.sample(&mut rng);
             noisy[k] += sigma[k] * z;
+        }
+        if let Some(w) = wavelength {
+            crate::output::push_f64(&mut out, &mut buf, w);
+            out.push(',');
         }
         let v = PolarizationParameters::of(&noisy);
         let ve = PolarizationParameters::stderr_of(&noisy, &sigma);

@@ -1,4 +1,4 @@
-//! `--wavelength` on `eval`, `integrate`, `plot` and `fit`, and a `wavelength` column in a
+//! `--wavelength` on `eval`, `integrate`, `plot`, `fit` and `synth`, and a `wavelength` column in a
 //! geometry or data file: the row's wavelength overrides the option, which overrides the
 //! model file's.
 
@@ -217,4 +217,41 @@ fn fit_reads_the_wavelength_of_each_data_row() {
         report.to_str().unwrap(),
     ]);
     assert!(std::fs::read_to_string(&fitted).unwrap().contains("cauchy"));
+}
+
+#[test]
+fn synthetic_data_at_a_wavelength_are_the_model_there_and_say_so() {
+    let dir = scratch("synth");
+    let paint = write(&dir, "paint.toml", PAINT);
+    let at_045 = write(
+        &dir,
+        "paint-045.toml",
+        &PAINT.replace("wavelength = 0.55", "wavelength = 0.45"),
+    );
+    let synth = |model: &str, extra: &[&str]| {
+        let mut args = vec!["synth", model, "--incidence", "30", "--scan=-60:60:20"];
+        args.extend(extra);
+        stdout(&args)
+    };
+    let data = |text: &str| -> Vec<String> {
+        text.lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(str::to_string)
+            .collect()
+    };
+    let option = synth(&paint, &["--wavelength", "0.45"]);
+    let file = synth(&at_045, &[]);
+    let (option, file) = (data(&option), data(&file));
+    assert!(
+        option[0].starts_with("wavelength,theta_i,"),
+        "{}",
+        option[0]
+    );
+    assert_eq!(option.len(), file.len());
+    // The same noisy values as the model file at 0.45 µm, behind a wavelength column.
+    for (a, b) in option.iter().zip(&file).skip(1) {
+        assert_eq!(a, &format!("0.45,{b}"));
+    }
+    // And not the model at its own wavelength.
+    assert_ne!(data(&synth(&paint, &[]))[1..], file[1..]);
 }
