@@ -5,6 +5,9 @@
 
 use polscat::{parse_model, Estimate, Geometry, Model, Mueller};
 
+mod common;
+use common::assert_within;
+
 fn model(text: &str) -> Model {
     parse_model(text, "coated.toml").unwrap()
 }
@@ -236,22 +239,6 @@ fn rt(keys: &str) -> Model {
         "wavelength = 0.55\n[[component]]\ntype = \"radiative-transfer\"\n{}\n",
         keys.trim()
     ))
-}
-
-/// `|a − b| ≤ k sqrt(σa² + σb²) + floor` for every element.
-fn assert_within(a: &Estimate, b: &Estimate, k: f64, floor: f64, what: &str) {
-    for r in 0..4 {
-        for c in 0..4 {
-            let d = (a.value[(r, c)] - b.value[(r, c)]).abs();
-            let se = a.stderr[(r, c)].hypot(b.stderr[(r, c)]);
-            assert!(
-                d <= k * se + floor,
-                "{what}: m{r}{c}: {} vs {} (difference {d:.3e}, combined error {se:.3e})",
-                a.value[(r, c)],
-                b.value[(r, c)],
-            );
-        }
-    }
 }
 
 #[test]

@@ -7,6 +7,9 @@ use polscat::integrate::{self, Options};
 use polscat::polar::{fresnel_coefficients, Complex};
 use polscat::{Estimate, Geometry, Model, Mueller, Stokes};
 
+mod common;
+use common::assert_within;
+
 fn model(text: &str) -> Model {
     parse_model(text, "test.toml").unwrap()
 }
@@ -27,24 +30,6 @@ fn fresnel_reflectance(theta_i: f64, n: f64) -> f64 {
 
 fn geometry(ti: f64, ts: f64, ps: f64) -> Geometry {
     Geometry::from_degrees(ti, ts, ps).unwrap()
-}
-
-/// `|a − b| ≤ k sqrt(σa² + σb²) + floor` for every element.
-fn assert_within(a: &Estimate, b: &Estimate, k: f64, floor: f64, what: &str) {
-    for r in 0..4 {
-        for c in 0..4 {
-            let d = (a.value[(r, c)] - b.value[(r, c)]).abs();
-            let se = a.stderr[(r, c)].hypot(b.stderr[(r, c)]);
-            assert!(
-                d <= k * se + floor,
-                "{what}: element {r}{c}: {} vs {} (difference {d:.3e}, combined error {se:.3e})\n{}\n{}",
-                a.value[(r, c)],
-                b.value[(r, c)],
-                a.value,
-                b.value
-            );
-        }
-    }
 }
 
 #[test]

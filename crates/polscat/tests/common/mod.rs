@@ -9,7 +9,7 @@ use num_complex::Complex64 as C;
 use polscat::model::{Diffuse, Facet, Lambertian, MaxwellBeard, SingleScatter};
 use polscat::phase::{HenyeyGreenstein, PhaseFunction, PhaseKind};
 use polscat::slope::{SlopeDistribution, SlopeFamily};
-use polscat::{parse_model, Component, Geometry, Mode, Model, Mueller, Weighted};
+use polscat::{parse_model, Component, Estimate, Geometry, Mode, Model, Mueller, Weighted};
 use proptest::prelude::*;
 
 /// A named model.
@@ -260,4 +260,22 @@ pub fn transmission_model() -> impl Strategy<Value = Model> {
         };
         Model::new(Mode::Transmission, vec![w]).expect("facet transmits")
     })
+}
+
+/// Two Monte Carlo estimates agree: `|a − b| ≤ k sqrt(σa² + σb²) + floor` for every element.
+pub fn assert_within(a: &Estimate, b: &Estimate, k: f64, floor: f64, what: &str) {
+    for r in 0..4 {
+        for c in 0..4 {
+            let d = (a.value[(r, c)] - b.value[(r, c)]).abs();
+            let se = a.stderr[(r, c)].hypot(b.stderr[(r, c)]);
+            assert!(
+                d <= k * se + floor,
+                "{what}: m{r}{c}: {} vs {} (difference {d:.3e}, combined error {se:.3e})\n{}\n{}",
+                a.value[(r, c)],
+                b.value[(r, c)],
+                a.value,
+                b.value
+            );
+        }
+    }
 }
