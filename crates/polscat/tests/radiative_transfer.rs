@@ -347,3 +347,139 @@ fn depolarizing_pigment_keeps_less_polarization_in_multiply_scattered_light() {
         "d = 0: {full} ± {se_full}; d = 0.5: {half} ± {se_half}"
     );
 }
+
+/// The pigment phase matrix of a model with the given extra keys (`n = 1`, rayleigh-hg).
+fn pigment(keys: &str) -> polscat::model::RadiativeTransfer {
+    let m = rt(&format!(
+        "n = 1.0\nphase = \"rayleigh-hg\"\ng = 0.4\n{keys}"
+    ));
+    match &m.components()[0].component {
+        polscat::Component::RadiativeTransfer(r) => r.clone(),
+        _ => unreachable!(),
+    }
+}
+
+/// A direction of polar angle `theta` (degrees) in the x–z plane.
+fn in_xz(theta: f64) -> polscat::polar::Vec3 {
+    let t = theta.to_radians();
+    polscat::polar::Vec3::new(t.sin(), 0.0, t.cos())
+}
+
+#[test]
+fn pigment_phase_matrix_is_physically_realizable() {
+    // Depolarization, polarizance and retardance keep every scattering a sum of
+    // deterministic Mueller matrices (coherency eigenvalues ≥ 0), for every combination,
+    // over directions spread on the sphere.
+    let dirs: Vec<_> = (0..40)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / 40.0;
+            let phi = 2.399963 * i as f64;
+            let r = (1.0 - z * z).sqrt();
+            polscat::polar::Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        })
+        .collect();
+    for d in [0.0, 0.35, 1.0] {
+        for pol in [0.0, 0.4, 1.0] {
+            for delta in [0.0, 40.0, -120.0, 180.0] {
+                let p = pigment(&format!(
+                    "depolarization = {d}\npolarizance = {pol}\nretardance = {delta}"
+                ));
+                for (i, k1) in dirs.iter().enumerate() {
+                    for k2 in dirs.iter().skip(i % 7).step_by(7) {
+                        let m = p.pigment_phase_matrix(k1, k2);
+                        let e = common::min_coherency_eigenvalue_over_trace(&m);
+                        assert!(e > -1e-12, "d {d} π {pol} δ {delta}: {e}\n{m}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn retardance_turns_m22_into_m23_in_the_scattering_plane() {
+    // Both rays in the x–z plane: their s/p bases are the scattering plane's, where the
+    // phase δ₀ sin θ between the two amplitudes gives m22 = m33 = a cos δ and
+    // m23 = −m32 = ±a sin δ with a the m22 without retardance; the first row and column
+    // do not change; polarizance scales the first row and column but m00.
+    let k1 = in_xz(180.0 - 20.0);
+    let plain = pigment("");
+    let delta0 = 50f64;
+    let retarding = pigment(&format!("retardance = {delta0}"));
+    let weak = pigment(&format!("retardance = {delta0}\npolarizance = 0.3"));
+    for theta in [30.0, 75.0, 120.0, 165.0] {
+        let k2 = in_xz(180.0 - 20.0 + theta);
+        let (a, b, c) = (
+            plain.pigment_phase_matrix(&k1, &k2),
+            retarding.pigment_phase_matrix(&k1, &k2),
+            weak.pigment_phase_matrix(&k1, &k2),
+        );
+        let delta = delta0.to_radians() * theta.to_radians().sin();
+        let tol = 1e-12 * a[(0, 0)];
+        for j in 0..4 {
+            assert!((b[(0, j)] - a[(0, j)]).abs() < tol && (b[(j, 0)] - a[(j, 0)]).abs() < tol);
+        }
+        assert!((b[(1, 1)] - a[(1, 1)]).abs() < tol);
+        assert!(
+            (b[(2, 2)] - a[(2, 2)] * delta.cos()).abs() < tol,
+            "θ {theta}\n{a}\n{b}"
+        );
+        assert!((b[(3, 3)] - a[(3, 3)] * delta.cos()).abs() < tol);
+        assert!((b[(2, 3)].abs() - (a[(2, 2)] * delta.sin()).abs()).abs() < tol);
+        assert!((b[(2, 3)] + b[(3, 2)]).abs() < tol);
+        assert!(
+            b[(2, 3)].abs() > 0.05 * a[(0, 0)],
+            "θ {theta}: {}",
+            b[(2, 3)]
+        );
+        for j in 1..4 {
+            assert!((c[(0, j)] - 0.3 * b[(0, j)]).abs() < tol);
+            assert!((c[(j, 0)] - 0.3 * b[(j, 0)]).abs() < tol);
+        }
+        assert!((c.fixed_view::<3, 3>(1, 1) - b.fixed_view::<3, 3>(1, 1)).amax() < tol);
+    }
+}
+
+#[test]
+fn retarding_grains_make_circular_polarization_without_total_internal_reflection() {
+    // Index-matched, nothing reflects inside and a Rayleigh-HG pigment gives m23 = m32 = 0
+    // identically (total_internal_reflection_gives_retardance_and_index_matching_none);
+    // retarding grains give m23 = −m32 of their own, far outside the errors.
+    let m = rt(
+        "n = 1.0\nphase = \"rayleigh-hg\"\ng = 0.3\nalbedo = 1\nretardance = 60\nsamples = 4096",
+    );
+    let e = m.estimate(&geometry(45.0, 60.0, 0.0));
+    let (m23, m32) = (e.value[(2, 3)], e.value[(3, 2)]);
+    let (s23, s32) = (e.stderr[(2, 3)], e.stderr[(3, 2)]);
+    assert!(
+        m23.abs() > 8.0 * s23 && m32.abs() > 8.0 * s32,
+        "{m23} ± {s23}, {m32} ± {s32}"
+    );
+    assert!(
+        (m23 + m32).abs() < 4.0 * s23.hypot(s32),
+        "{m23} ± {s23}, {m32} ± {s32}"
+    );
+}
+
+#[test]
+fn pigment_without_polarizance_leaves_unpolarized_light_unpolarized_when_index_matched() {
+    // With π = 0 no scattering polarizes unpolarized light nor depends on the incident
+    // polarization, and at n = 1 neither does the surface: m01 = m10 = 0 identically,
+    // while polarized light keeps part of its polarization (m11 > 0).
+    let m = rt(
+        "n = 1.0\nphase = \"rayleigh-hg\"\ng = 0.3\nalbedo = 1\npolarizance = 0\nsamples = 2048",
+    );
+    let e = m.estimate(&geometry(45.0, 30.0, 0.0));
+    // (To rounding: the crossings at n = 1 are the identity within 1e-16.)
+    assert!(
+        e.value[(0, 1)].abs() < 1e-15 * e.value[(0, 0)],
+        "{}",
+        e.value
+    );
+    assert!(
+        e.value[(1, 0)].abs() < 1e-15 * e.value[(0, 0)],
+        "{}",
+        e.value
+    );
+    assert!(e.value[(1, 1)] > 5.0 * e.stderr[(1, 1)], "{}", e.value);
+}

@@ -1,6 +1,8 @@
 //! Phase functions of pigment scattering inside the binder (THEORY.md Sec. 3).
 
-use crate::polar::{mueller_of_real_jones, Mueller, RealJones, SpBasis, Vec3};
+use crate::polar::{
+    mueller_of_jones, mueller_of_real_jones, Complex, Jones, Mueller, RealJones, SpBasis, Vec3,
+};
 use nalgebra::Vector4;
 use std::f64::consts::PI;
 
@@ -215,6 +217,58 @@ impl PhaseFunction {
                 m[(0, 0)] = self.hg.eval(k1.dot(k2).clamp(-1.0, 1.0));
                 m
             }
+        }
+    }
+
+    /// [`PhaseFunction::mueller`] with retardance: the amplitude scattered in the
+    /// scattering plane (along `π̂`) carries the phase factor `e^{iδ(θ)}` relative to the
+    /// one perpendicular to it (along `ê`), `δ(θ) = δ₀ sin θ` — the Jones matrix
+    /// `R_out diag(1, cos θ e^{iδ}) R_in` of [`PhaseFunction::rayleigh_jones`]. Grains
+    /// larger than the wavelength scatter their two amplitudes with different phases; the
+    /// phase difference must vanish forward and backward, where the scattering plane is
+    /// undefined and the matrix must commute with rotations about the ray, which
+    /// `sin θ` ensures. The first row and column (what unpolarized light scatters into,
+    /// and the diattenuation) are those of `δ₀ = 0`, since `J†J` and `JJ†` do not see the
+    /// phase; in the scattering plane the retardance moves `m22 = m33` into
+    /// `m23 = −m32 = p · 2 cos θ sin δ/(1 + cos²θ)` (for rayleigh-hg). [`PhaseKind::Hg`]
+    /// has no polarization to retard.
+    pub fn mueller_retarding(
+        &self,
+        k1: &Vec3,
+        b1: &SpBasis,
+        k2: &Vec3,
+        b2: &SpBasis,
+        delta_max: f64,
+    ) -> Mueller {
+        if delta_max == 0.0 || self.kind == PhaseKind::Hg {
+            return self.mueller(k1, b1, k2, b2);
+        }
+        // The factors of rayleigh_jones, with the in-plane amplitude cos θ made complex.
+        let c = k1.dot(k2).clamp(-1.0, 1.0);
+        let cross = k1.cross(k2);
+        let len = cross.norm();
+        let e = if len > 1e-9 {
+            cross * (1.0 / len)
+        } else {
+            b1.s
+        };
+        let (a, b) = (e.dot(&b1.s), e.dot(&b1.p));
+        let (cc, d) = (e.dot(&b2.s), e.dot(&b2.p));
+        let sin_t = (1.0 - c * c).max(0.0).sqrt();
+        let gamma = Complex::from_polar(c, delta_max * sin_t);
+        // R_out = [[cc, −d], [d, cc]]; diag(1, γ) R_in = [[a, b], [−b γ, a γ]].
+        let re = |x: f64| Complex::new(x, 0.0);
+        let (ic, id) = (gamma * -b, gamma * a);
+        let jr: Jones = Jones::new(
+            re(cc * a) - ic * d,
+            re(cc * b) - id * d,
+            re(d * a) + ic * cc,
+            re(d * b) + id * cc,
+        );
+        let m = mueller_of_jones(&jr);
+        match self.kind {
+            PhaseKind::RayleighHg => m * (self.hg.eval(c) * 2.0 / (1.0 + c * c)),
+            _ => m * RAYLEIGH_NORM,
         }
     }
 

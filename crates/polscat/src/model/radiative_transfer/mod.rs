@@ -159,6 +159,10 @@ pub struct RadiativeTransfer {
     phase: PhaseFunction,
     /// The fraction `d` of each scattering's light that the pigment depolarizes.
     depolarization: f64,
+    /// The factor `π` on the pigment's polarizance and diattenuation.
+    polarizance: f64,
+    /// The pigment's largest retardance `δ₀` (radians), at 90° scattering.
+    retardance: f64,
     albedo: f64,
     thickness: f64,
     substrate: f64,
@@ -218,6 +222,13 @@ pub struct RadiativeTransferParams {
     /// The fraction `d ∈ [0, 1]` of each scattering's light that the pigment depolarizes:
     /// the phase matrix is `(1 − d) P + d p e₀e₀ᵀ` (`p` its `m00`); 0 for THEORY's `P`.
     pub depolarization: f64,
+    /// The factor `π ∈ [0, 1]` on the pigment's polarizance and diattenuation (the first
+    /// row and column of the phase matrix but `m00`); 1 for THEORY's `P`.
+    pub polarizance: f64,
+    /// The pigment's retardance `δ₀` (radians, `|δ₀| ≤ π`): the in-plane amplitude
+    /// scattered through `θ` carries the phase `δ₀ sin θ` relative to the perpendicular one
+    /// ([`PhaseFunction::mueller_retarding`]); 0 for THEORY's `P`.
+    pub retardance: f64,
     /// The single-scattering albedo `ω ∈ [0, 1]`.
     pub albedo: f64,
     /// The optical thickness `τ > 0` of the pigmented layer (`f64::INFINITY`: a half-space).
@@ -234,6 +245,8 @@ pub struct RadiativeTransferParams {
     pub seed: u64,
 }
 
+/// Retardances (degrees).
+const RETARDANCE: Range = Range::new(-180.0, false, 180.0, false);
 /// Optical thicknesses: positive, `inf` for a half-space.
 const THICKNESS: Range = Range::new(0.0, true, f64::INFINITY, false);
 /// Scattering orders.
@@ -252,6 +265,8 @@ impl Mechanism for RadiativeTransfer {
             G,
             PHASE,
             ParamSpec::new("depolarization", "fraction d of each scattering's light that the pigment depolarizes: the phase matrix becomes (1 - d) P + d m00 (every element but m00 scaled by 1 - d); 0, the default, is the phase matrix of THEORY Sec. 3. Real grains larger than the wavelength polarize and keep polarization less than Rayleigh-Gans scatterers", "", ParamKind::Number(UNIT), Default::Number(0.0)),
+            ParamSpec::new("polarizance", "factor on the pigment's polarizance and diattenuation (the phase matrix's first row and column but m00), after depolarization; 1, the default, is THEORY Sec. 3. Below 1 a scattering polarizes unpolarized light less than it keeps polarized light polarized", "", ParamKind::Number(UNIT), Default::Number(1.0)),
+            ParamSpec::new("retardance", "the pigment's retardance delta0: the amplitude scattered in the scattering plane through the angle theta is delayed by the phase delta0 sin(theta) relative to the perpendicular one, turning linear into circular polarization (m23 = -m32 in the scattering plane); 0, the default, is THEORY Sec. 3", "deg", ParamKind::Number(RETARDANCE), Default::Number(0.0)),
             ALBEDO,
             ParamSpec::new("thickness", "optical thickness tau of the pigmented layer, in extinction mean free paths (inf: a half-space)", "", ParamKind::Number(THICKNESS), Default::Number(f64::INFINITY)),
             ParamSpec::new("substrate", "reflectance rho_b of the Lambertian substrate beneath a finite layer", "", ParamKind::Number(UNIT), Default::Number(0.0)).dispersive(Dispersion::Scalar),
@@ -274,6 +289,8 @@ impl Mechanism for RadiativeTransfer {
         };
         let phase = p.phase()?;
         let depolarization = p.number("depolarization")?;
+        let polarizance = p.number("polarizance")?;
+        let retardance = p.number("retardance")?.to_radians();
         let albedo = p.number("albedo")?;
         // `inf` (a half-space) is the one non-finite value accepted.
         let thickness = match p.value("thickness") {
@@ -300,6 +317,8 @@ impl Mechanism for RadiativeTransfer {
             slopes,
             phase,
             depolarization,
+            polarizance,
+            retardance,
             albedo,
             thickness,
             substrate,
@@ -343,6 +362,8 @@ impl RadiativeTransfer {
             slopes,
             phase,
             depolarization,
+            polarizance,
+            retardance,
             albedo,
             thickness,
             substrate,
@@ -354,6 +375,10 @@ impl RadiativeTransfer {
         let n = spec.check("n", n)?;
         let albedo = spec.check("albedo", albedo)?;
         let depolarization = spec.check("depolarization", depolarization)?;
+        let polarizance = spec.check("polarizance", polarizance)?;
+        let retardance = spec
+            .check("retardance", retardance.to_degrees())?
+            .to_radians();
         if thickness.is_nan() || thickness <= 0.0 {
             return Err(ParamError {
                 key: "thickness".into(),
@@ -376,6 +401,8 @@ impl RadiativeTransfer {
             slopes,
             phase,
             depolarization,
+            polarizance,
+            retardance,
             albedo,
             thickness,
             substrate,
@@ -451,31 +478,50 @@ impl RadiativeTransfer {
         })
     }
 
-    /// The pigment's phase matrix (sr⁻¹) from `k₁` to `k₂` between their s/p bases, with
-    /// the fraction `d` of each scattering depolarized: THEORY.md Sec. 3's `P` with every
-    /// element but `m00` scaled by `1 − d`.
+    /// The pigment's phase matrix (sr⁻¹) from `k₁` to `k₂` between their s/p bases:
+    /// THEORY.md Sec. 3's `P`, with the retardance `δ₀ sin θ` between its two amplitudes,
+    /// the fraction `d` of each scattering depolarized (every element but `m00` scaled by
+    /// `1 − d`), and the polarizance and diattenuation (the first row and column but
+    /// `m00`) scaled by `π` besides. The first row and column commute with rotations of the
+    /// bases' polarization, so `π` acts alike in the scattering plane and between the s/p
+    /// bases; the result stays a physically realizable Mueller matrix for every
+    /// `d, π ∈ [0, 1]` and `δ₀` (test `pigment_phase_matrix_is_physically_realizable`).
     #[inline]
     fn phase_matrix(&self, k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> Mueller {
-        let mut p = self.phase.mueller(k1, b1, k2, b2);
+        let mut p = self
+            .phase
+            .mueller_retarding(k1, b1, k2, b2, self.retardance);
         if self.depolarization > 0.0 {
             let m00 = p[(0, 0)];
             p *= 1.0 - self.depolarization;
             p[(0, 0)] = m00;
         }
+        if self.polarizance < 1.0 {
+            for j in 1..4 {
+                p[(0, j)] *= self.polarizance;
+                p[(j, 0)] *= self.polarizance;
+            }
+        }
         p
     }
 
     /// The first column of [`RadiativeTransfer::phase_matrix`]: what unpolarized light
-    /// scatters into.
+    /// scatters into (the retardance does not reach it).
     #[inline]
     fn phase_column(&self, k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> Vector4<f64> {
         let mut p = self.phase.first_column(k1, b1, k2, b2);
-        if self.depolarization > 0.0 {
-            let keep = 1.0 - self.depolarization;
+        let keep = (1.0 - self.depolarization) * self.polarizance;
+        if keep < 1.0 {
             p[1] *= keep;
             p[2] *= keep;
         }
         p
+    }
+
+    /// The pigment's phase matrix (sr⁻¹) from the internal direction `k1` to `k2`, between
+    /// their s/p bases, with this model's depolarization, polarizance and retardance.
+    pub fn pigment_phase_matrix(&self, k1: &Vec3, k2: &Vec3) -> Mueller {
+        self.phase_matrix(k1, &SpBasis::of(k1), k2, &SpBasis::of(k2))
     }
 
     /// The binder index.

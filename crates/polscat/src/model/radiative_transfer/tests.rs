@@ -71,6 +71,8 @@ mod escapes {
                 kind: PhaseKind::RayleighHg,
             },
             depolarization: 0.0,
+            polarizance: 1.0,
+            retardance: 0.0,
             albedo: 0.9,
             thickness: f64::INFINITY,
             substrate: 0.0,
