@@ -101,6 +101,7 @@ use std::f64::consts::{PI, TAU};
 use std::sync::{Arc, Mutex};
 
 mod escape;
+mod halfspace;
 mod next_event;
 mod paths;
 #[cfg(test)]
