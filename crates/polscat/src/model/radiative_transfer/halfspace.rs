@@ -273,7 +273,8 @@ impl HalfSpaceReturn {
     /// `λ`, node `k + 1` with `1 − λ` (no second node when `λ = 1`, as outside the nodes).
     fn bracket(&self, mu_in: f64) -> (usize, f64) {
         let n = self.mu.len();
-        if n == 1 || mu_in <= self.mu[0] {
+        // A NaN takes the first node, as it has no bracket.
+        if n == 1 || mu_in.is_nan() || mu_in <= self.mu[0] {
             return (0, 1.0);
         }
         if mu_in >= self.mu[n - 1] {
@@ -598,7 +599,18 @@ mod tests {
     }
 
     #[test]
-    fn test_h_function_matches_its_closed_form_and_published_values() {
+    fn black_medium_returns_nothing() {
+        let table = HalfSpaceReturn::new(hg(0.5), 0.0, 8);
+        for mu_in in [0.01, 0.5, 1.0] {
+            assert_eq!(table.albedo_of(mu_in), 0.0);
+            let (mu_out, weight) = table.sample(mu_in, 0.5, 0.5);
+            assert_eq!(weight, 0.0);
+            assert!(mu_out > 0.0 && mu_out < 1.0);
+        }
+    }
+
+    #[test]
+    fn h_function_by_iteration_matches_its_closed_form_and_chandrasekhars_table() {
         for omega in [0.9, 0.99, 0.999] {
             let h = HFunction::new(omega);
             for mu in [0.001, 0.01, 0.1, 0.5, 1.0] {
