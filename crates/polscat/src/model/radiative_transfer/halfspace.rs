@@ -16,9 +16,9 @@
 //!   stream `i`, `T[i][j]` that it leaves the far side in stream `i`. Energy is a column
 //!   sum, and combining layers is a composition of Markov chains.
 //! * **One scattering.** The azimuth-averaged phase function
-//!   `p₀(μ, μ′) = (1/2π) ∫₀^{2π} p(μμ′ + √(1−μ²)√(1−μ′²) cos φ) dφ` (a midpoint rule in
-//!   `φ`, periodic and so spectrally accurate: [`AZIMUTH_POINTS`] nodes resolve
-//!   Henyey–Greenstein with `|g| = 0.9` to 3e-11). A photon scattered from stream `j` goes
+//!   `p₀(μ, μ′) = (1/2π) ∫₀^{2π} p(μμ′ + √(1−μ²)√(1−μ′²) cos φ) dφ` (nested trapezoid
+//!   rules in `φ`, geometrically convergent for the periodic integrand, refined to 1e-13:
+//!   [`azimuth_average`]). A photon scattered from stream `j` goes
 //!   into the same hemisphere's stream `i` with probability `B⁺[i][j] ∝ 2π wᵢ p₀(μᵢ, μⱼ)`,
 //!   into the other's with `B⁻[i][j] ∝ 2π wᵢ p₀(μᵢ, −μⱼ)`; each column of `(B⁺; B⁻)` is
 //!   normalized to 1 on the quadrature, so that a scattering keeps the photon exactly and a
@@ -54,13 +54,20 @@
 use crate::polar::fresnel::legendre_nodes;
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
+use std::sync::OnceLock;
 
-/// Nodes of the midpoint rule in the azimuth `φ ∈ [0, π]` of the azimuth-averaged phase
-/// function. The integrand is periodic and analytic, so the rule converges geometrically,
-/// like `e^{−2Nd}` with `d` the distance of the nearest singularity from the real axis:
-/// for Henyey–Greenstein `d ≥ arccosh((1 + g²)/2|g|)`, `0.105` at `|g| = 0.9`, where 128
-/// nodes agree with 512 to 3e-11 (relative).
-pub(super) const AZIMUTH_POINTS: usize = 128;
+/// The coarsest trapezoid rule of the azimuth average of the phase function, in intervals
+/// of `φ ∈ [0, π]`. The rules nest: each finer one adds the midpoints of the last.
+const AZIMUTH_INTERVALS_MIN: usize = 16;
+
+/// The finest such rule. The integrand is periodic and analytic, so the rule converges
+/// geometrically, like `e^{−2Nd}` with `d` the distance of its nearest singularity from
+/// the real axis: for Henyey–Greenstein `d ≥ arccosh((1 + g²)/2|g|)`, 0.105 at
+/// `|g| = 0.9` (converged at 256 intervals), 0.02 at `|g| = 0.98` (1024).
+const AZIMUTH_INTERVALS_MAX: usize = 4096;
+
+/// Successive rules agreeing to this (relative) end the refinement.
+const AZIMUTH_TOLERANCE: f64 = 1e-13;
 
 /// The initial layer's optical thickness relative to the most grazing stream, `δ/μ₁`, at
 /// most. The second-order initial layer makes the half-space's `R` err like `(δ/μ₁)²`:
@@ -107,33 +114,51 @@ pub(super) fn hemisphere_nodes(n: usize) -> (Vec<f64>, Vec<f64>) {
     nodes.into_iter().unzip()
 }
 
-/// The azimuth average `(1/π) ∫₀^π p(a + b cos φ) dφ` of the phase function by the
-/// midpoint rule on the given `cos φ` nodes. `a + b cos φ` is clamped to `[−1, 1]`, which
-/// it leaves only by rounding.
-fn azimuth_average(density: &impl Fn(f64) -> f64, a: f64, b: f64, cos_phi: &[f64]) -> f64 {
-    let sum: f64 = cos_phi
-        .iter()
-        .map(|&c| density((a + b * c).clamp(-1.0, 1.0)))
-        .sum();
-    sum / cos_phi.len() as f64
+/// `cos(kπ/N)`, `k = 0, …, N`, for the finest azimuth rule `N` =
+/// [`AZIMUTH_INTERVALS_MAX`]; computed once.
+fn azimuth_cosines() -> &'static [f64] {
+    static COSINES: OnceLock<Vec<f64>> = OnceLock::new();
+    COSINES.get_or_init(|| {
+        let n = AZIMUTH_INTERVALS_MAX;
+        (0..=n).map(|k| (k as f64 * PI / n as f64).cos()).collect()
+    })
 }
 
-/// The `cos φ` of the midpoint rule with `points` nodes on `[0, π]`.
-fn midpoint_cosines(points: usize) -> Vec<f64> {
-    (0..points)
-        .map(|k| ((k as f64 + 0.5) * PI / points as f64).cos())
-        .collect()
+/// The azimuth average `(1/π) ∫₀^π p(a + b cos φ) dφ` of the phase function, by nested
+/// trapezoid rules from [`AZIMUTH_INTERVALS_MIN`] intervals, refined until two successive
+/// rules agree to [`AZIMUTH_TOLERANCE`] (or the finest is reached). `a + b cos φ` is
+/// clamped to `[−1, 1]`, which it leaves only by rounding.
+fn azimuth_average(density: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let cosines = azimuth_cosines();
+    let f = |k: usize| density((a + b * cosines[k]).clamp(-1.0, 1.0));
+    let mut intervals = AZIMUTH_INTERVALS_MIN;
+    let mut stride = AZIMUTH_INTERVALS_MAX / intervals;
+    let mut sum = 0.5 * (f(0) + f(AZIMUTH_INTERVALS_MAX))
+        + (1..intervals).map(|k| f(k * stride)).sum::<f64>();
+    let mut estimate = sum / intervals as f64;
+    while intervals < AZIMUTH_INTERVALS_MAX {
+        sum += (0..intervals)
+            .map(|k| f(k * stride + stride / 2))
+            .sum::<f64>();
+        intervals *= 2;
+        stride /= 2;
+        let refined = sum / intervals as f64;
+        let converged = (refined - estimate).abs() <= AZIMUTH_TOLERANCE * refined.abs();
+        estimate = refined;
+        if converged {
+            break;
+        }
+    }
+    estimate
 }
 
 /// The azimuth-averaged phase function between the streams: `(p₀(μᵢ, μⱼ), p₀(μᵢ, −μⱼ))`
-/// for every pair (symmetric matrices), with `points` azimuth nodes.
+/// for every pair (symmetric matrices).
 pub(super) fn azimuthal_kernel(
     density: &impl Fn(f64) -> f64,
     mu: &[f64],
-    points: usize,
 ) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = mu.len();
-    let cos_phi = midpoint_cosines(points);
     let sin: Vec<f64> = mu.iter().map(|&m| (1.0 - m * m).max(0.0).sqrt()).collect();
     let mut same = DMatrix::zeros(n, n);
     let mut other = DMatrix::zeros(n, n);
@@ -141,8 +166,8 @@ pub(super) fn azimuthal_kernel(
         for i in 0..=j {
             let a = mu[i] * mu[j];
             let b = sin[i] * sin[j];
-            let p_same = azimuth_average(density, a, b, &cos_phi);
-            let p_other = azimuth_average(density, -a, b, &cos_phi);
+            let p_same = azimuth_average(density, a, b);
+            let p_other = azimuth_average(density, -a, b);
             same[(i, j)] = p_same;
             same[(j, i)] = p_same;
             other[(i, j)] = p_other;
@@ -226,7 +251,7 @@ impl HalfSpaceReturn {
         assert!(nodes >= 1, "at least one node per hemisphere");
         let n = nodes;
         let (mu, w) = hemisphere_nodes(n);
-        let (same, other) = azimuthal_kernel(&density, &mu, AZIMUTH_POINTS);
+        let (same, other) = azimuthal_kernel(&density, &mu);
 
         // Scattering probabilities between streams, each column normalized on the
         // quadrature; then the generators A = ω B⁻ M⁻¹ and C = ω B⁺ M⁻¹ − M⁻¹.
@@ -472,7 +497,7 @@ mod tests {
         w: &[f64],
     ) -> (DMatrix<f64>, DMatrix<f64>) {
         let n = mu.len();
-        let (same, other) = azimuthal_kernel(&density, mu, AZIMUTH_POINTS);
+        let (same, other) = azimuthal_kernel(&density, mu);
         let mut a = DMatrix::zeros(n, n);
         let mut c = DMatrix::zeros(n, n);
         for j in 0..n {
@@ -575,21 +600,15 @@ mod tests {
 
     #[test]
     fn conservative_half_space_returns_every_photon() {
-        let cases: [(&str, Box<dyn Fn(f64) -> f64>); 5] = [
-            ("isotropic", Box::new(isotropic)),
-            ("g = 0.3", Box::new(hg(0.3))),
-            ("g = 0.7", Box::new(hg(0.7))),
-            ("g = 0.9", Box::new(hg(0.9))),
-            ("g = -0.7", Box::new(hg(-0.7))),
-        ];
-        for (name, density) in &cases {
+        // Henyey–Greenstein with g = 0 is isotropic scattering.
+        for g in [0.0, 0.3, 0.7, 0.9, -0.7] {
             for nodes in [16, 32] {
-                let table = HalfSpaceReturn::new(density, 1.0, nodes);
+                let table = HalfSpaceReturn::new(hg(g), 1.0, nodes);
                 for mu_in in [1e-4, 0.01, 0.1, 0.25, 0.5, 0.77, 0.9, 0.999, 1.0] {
                     let a = table.albedo_of(mu_in);
                     assert!(
                         (a - 1.0).abs() < 1e-10,
-                        "{name}, {nodes} nodes, μ_in {mu_in}: albedo {a}"
+                        "g {g}, {nodes} nodes, μ_in {mu_in}: albedo {a}"
                     );
                     let (_, weight) = table.sample(mu_in, 0.3, 0.6);
                     assert_eq!(weight, a);
@@ -776,17 +795,32 @@ mod tests {
 
     #[test]
     fn azimuthal_kernel_converges_for_peaked_phase_functions() {
+        // Against a fixed, fine midpoint rule in φ.
         let (mu, _) = hemisphere_nodes(32);
-        for g in [0.9, -0.9] {
-            let coarse = azimuthal_kernel(&hg(g), &mu, AZIMUTH_POINTS);
-            let fine = azimuthal_kernel(&hg(g), &mu, 4 * AZIMUTH_POINTS);
-            for (x, y) in coarse
-                .0
-                .iter()
-                .zip(fine.0.iter())
-                .chain(coarse.1.iter().zip(fine.1.iter()))
-            {
-                assert!(((x - y) / y).abs() < 1e-10, "g {g}: {x} vs {y}");
+        let points = 16384;
+        let cos_phi: Vec<f64> = (0..points)
+            .map(|k| ((k as f64 + 0.5) * PI / points as f64).cos())
+            .collect();
+        for g in [0.3, 0.9, -0.9, 0.98] {
+            let density = hg(g);
+            let (same, other) = azimuthal_kernel(&density, &mu);
+            for j in 0..mu.len() {
+                for i in 0..mu.len() {
+                    let a = mu[i] * mu[j];
+                    let b = ((1.0 - mu[i] * mu[i]) * (1.0 - mu[j] * mu[j])).sqrt();
+                    for (sign, kernel) in [(1.0, &same), (-1.0, &other)] {
+                        let fine = cos_phi
+                            .iter()
+                            .map(|&c| density((sign * a + b * c).clamp(-1.0, 1.0)))
+                            .sum::<f64>()
+                            / points as f64;
+                        let got = kernel[(i, j)];
+                        assert!(
+                            ((got - fine) / fine).abs() < 1e-12,
+                            "g {g}, ({i}, {j}, {sign}): {got} vs {fine}"
+                        );
+                    }
+                }
             }
         }
     }
