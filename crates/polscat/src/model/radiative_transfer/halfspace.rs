@@ -34,11 +34,13 @@
 //! * **Doubling.** A homogeneous layer is the same seen from either side, so two copies
 //!   make `R₂ = R + T R (I − RR)⁻¹ T`, `T₂ = T (I − RR)⁻¹ T` (an LU solve). Doubling
 //!   continues until `R` stops changing (the largest column sum of the change below
-//!   [`CONVERGED`]): a few tens of doublings when `ω < 1`, where `T` dies exponentially;
-//!   some sixty when `ω = 1`, where `T` falls only like `1/τ` and the deficit of `R`'s
-//!   column sums with it, so that the returned probability is `1` to about 1e-13. Each
-//!   doubling restores the energy balance that rounding erodes ([`double_to_half_space`]).
-//!
+//!   [`CONVERGED`]): some thirty-five doublings when `ω < 1`, where `T` dies
+//!   exponentially. When `ω = 1`, `T` falls only like `1/τ` and the deficit of `R`'s
+//!   column sums with it, so that `R` stops changing only near `τ = 2⁴⁴`; instead the
+//!   reflection is extrapolated to `τ = ∞` in powers of `1/τ`, converged near `τ = 2¹⁸`
+//!   (some forty-five doublings), and returns every photon to 1e-13. Each doubling
+//!   restores the energy balance that rounding erodes ([`double_to_half_space`]).
+
 //! # The return of a continuous direction
 //!
 //! A path arrives with any `μ_in`; the table knows the nodes. Between the nodes `k` and
@@ -187,12 +189,22 @@ pub(super) fn azimuthal_kernel(
 /// layer's `T ≈ I` carries absolute errors of the machine precision, which two copies
 /// double: unchecked, some sixty doublings would make an error of `2⁶⁰ ε` of energy, a
 /// spurious absorption. The rescaling moves each element by a relative `ε` only.
+///
+/// With `extrapolate` (for a conservative medium), the thickness `τ` is extrapolated to
+/// infinity: a conservative layer's reflection approaches its limit like
+/// `R(τ) = R∞ − D₁/τ + D₂/τ² − …` (the diffusion mode, van de Hulst (1980), Ch. 14; the
+/// other modes die exponentially), so Richardson's extrapolation over three successive
+/// doublings, `(8R(τ) − 6R(τ/2) + R(τ/4))/3`, leaves `O(τ⁻³)`, and doubling stops when two
+/// successive extrapolations agree to [`CONVERGED`] — near `τ = 2¹⁷` rather than the `2⁴³`
+/// at which `R` itself stops changing. The extrapolation is non-negative element by element
+/// (`R` grows with `τ`) and keeps the column sums at 1 to `O(τ⁻³)`.
 fn double_to_half_space(
     a: &DMatrix<f64>,
     c: &DMatrix<f64>,
     albedo: f64,
     mu: &[f64],
     thin: f64,
+    extrapolate: bool,
 ) -> DMatrix<f64> {
     let n = mu.len();
     // The initial layer: a power of two with δ/μ₁ ≤ thin.
@@ -206,6 +218,9 @@ fn double_to_half_space(
     let mut absorbed = (&m * delta + (&m * (a + c)) * half_delta2) * (1.0 - albedo);
 
     let identity = DMatrix::<f64>::identity(n, n);
+    // The reflection two doublings back, and the last extrapolation.
+    let mut r_before: Option<DMatrix<f64>> = None;
+    let mut extrapolated: Option<DMatrix<f64>> = None;
     for _ in 0..MAX_DOUBLINGS {
         let bounce = (&identity - &r * &r).lu();
         // (I − RR)⁻¹ T: what crosses the copies' common plane downward, every bounce.
@@ -222,9 +237,19 @@ fn double_to_half_space(
             r2.column_mut(j).scale_mut(scale);
             t2.column_mut(j).scale_mut(scale);
         }
-        let change = (0..n)
-            .map(|j| (0..n).map(|i| (r2[(i, j)] - r[(i, j)]).abs()).sum::<f64>())
-            .fold(0.0, f64::max);
+        let change = largest_column_change(&r2, &r);
+        if extrapolate {
+            if let Some(before) = &r_before {
+                let next = (&r2 * 8.0 - &r * 6.0 + before) / 3.0;
+                if let Some(last) = &extrapolated {
+                    if largest_column_change(&next, last) <= CONVERGED {
+                        return next;
+                    }
+                }
+                extrapolated = Some(next);
+            }
+            r_before = Some(r.clone());
+        }
         r = r2;
         t = t2;
         absorbed = absorbed2;
@@ -233,6 +258,17 @@ fn double_to_half_space(
         }
     }
     r
+}
+
+/// The largest column sum of `|x − y|`.
+fn largest_column_change(x: &DMatrix<f64>, y: &DMatrix<f64>) -> f64 {
+    (0..x.ncols())
+        .map(|j| {
+            (0..x.nrows())
+                .map(|i| (x[(i, j)] - y[(i, j)]).abs())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max)
 }
 
 impl HalfSpaceReturn {
@@ -267,7 +303,7 @@ impl HalfSpaceReturn {
             c[(j, j)] -= 1.0 / mu[j];
         }
 
-        let r = double_to_half_space(&a, &c, albedo, &mu, THIN_LAYER);
+        let r = double_to_half_space(&a, &c, albedo, &mu, THIN_LAYER, albedo == 1.0);
         let mut returned = Vec::with_capacity(n);
         let mut cdf = Vec::with_capacity(n * n);
         for j in 0..n {
@@ -826,14 +862,33 @@ mod tests {
     }
 
     #[test]
+    fn extrapolation_in_thickness_is_the_semi_infinite_limit() {
+        // For ω = 1, the extrapolated reflection against doubling until R stops changing.
+        let nodes = 32;
+        let (mu, w) = hemisphere_nodes(nodes);
+        for g in [0.0, 0.5, 0.9, -0.7] {
+            let (a, c) = generators(hg(g), 1.0, &mu, &w);
+            let doubled = double_to_half_space(&a, &c, 1.0, &mu, THIN_LAYER, false);
+            let extrapolated = double_to_half_space(&a, &c, 1.0, &mu, THIN_LAYER, true);
+            let d = largest_column_change(&extrapolated, &doubled);
+            assert!(d < 3e-13, "g {g}: the extrapolation is off by {d}");
+            let deficit = (0..nodes)
+                .map(|j| (1.0 - extrapolated.column(j).sum()).abs())
+                .fold(0.0, f64::max);
+            assert!(deficit < 1e-13, "g {g}: column sums off 1 by {deficit}");
+        }
+    }
+
+    #[test]
     fn initial_layer_is_thin_enough() {
         // Thinner initial layers change the half-space's reflection only in rounding.
         let nodes = 32;
         let (mu, w) = hemisphere_nodes(nodes);
         for (g, omega) in [(0.9, 1.0), (0.3, 0.999)] {
             let (a, c) = generators(hg(g), omega, &mu, &w);
-            let used = double_to_half_space(&a, &c, omega, &mu, THIN_LAYER);
-            let thinner = double_to_half_space(&a, &c, omega, &mu, THIN_LAYER / 256.0);
+            let used = double_to_half_space(&a, &c, omega, &mu, THIN_LAYER, omega == 1.0);
+            let thinner =
+                double_to_half_space(&a, &c, omega, &mu, THIN_LAYER / 256.0, omega == 1.0);
             let d = (&used - &thinner).abs().max();
             assert!(d < 1e-12, "g {g}, ω {omega}: R moves by {d}");
         }
@@ -844,7 +899,7 @@ mod tests {
         let nodes = 16;
         let (mu, w) = hemisphere_nodes(nodes);
         let (a, c) = generators(hg(0.6), 0.97, &mu, &w);
-        let direct = double_to_half_space(&a, &c, 0.97, &mu, THIN_LAYER);
+        let direct = double_to_half_space(&a, &c, 0.97, &mu, THIN_LAYER, false);
         let table = HalfSpaceReturn::new(hg(0.6), 0.97, nodes);
         assert!((&direct - table.reflection()).abs().max() < 1e-15);
     }
