@@ -643,7 +643,7 @@ mod tests {
                 for mu_in in [1e-4, 0.01, 0.1, 0.25, 0.5, 0.77, 0.9, 0.999, 1.0] {
                     let a = table.albedo_of(mu_in);
                     assert!(
-                        (a - 1.0).abs() < 1e-10,
+                        (a - 1.0).abs() < 1e-12,
                         "g {g}, {nodes} nodes, μ_in {mu_in}: albedo {a}"
                     );
                     let (_, weight) = table.sample(mu_in, 0.3, 0.6);
