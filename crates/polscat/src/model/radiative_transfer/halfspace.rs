@@ -38,9 +38,10 @@
 //!   exponentially. When `ω = 1`, `T` falls only like `1/τ` and the deficit of `R`'s
 //!   column sums with it, so that `R` stops changing only near `τ = 2⁴⁴`; instead the
 //!   reflection is extrapolated to `τ = ∞` in powers of `1/τ`, converged near `τ = 2¹⁸`
-//!   (some forty-five doublings), and returns every photon to 1e-13. Each doubling
-//!   restores the energy balance that rounding erodes ([`double_to_half_space`]).
-
+//!   (some forty-five doublings), where its column sums are 1 to 1e-13; the table takes
+//!   the returned probability as exactly 1. Each doubling restores the energy balance
+//!   that rounding erodes ([`double_to_half_space`]).
+//!
 //! # The return of a continuous direction
 //!
 //! A path arrives with any `μ_in`; the table knows the nodes. Between the nodes `k` and
@@ -65,7 +66,7 @@ const AZIMUTH_INTERVALS_MIN: usize = 16;
 /// The finest such rule. The integrand is periodic and analytic, so the rule converges
 /// geometrically, like `e^{−2Nd}` with `d` the distance of its nearest singularity from
 /// the real axis: for Henyey–Greenstein `d ≥ arccosh((1 + g²)/2|g|)`, 0.105 at
-/// `|g| = 0.9` (converged at 256 intervals), 0.02 at `|g| = 0.98` (1024).
+/// `|g| = 0.9` (1e-13 at 256 intervals), 0.02 at `|g| = 0.98` (1e-13 at 1024).
 const AZIMUTH_INTERVALS_MAX: usize = 4096;
 
 /// Successive rules agreeing to this (relative) end the refinement.
@@ -105,7 +106,7 @@ pub(super) struct HalfSpaceReturn {
 }
 
 /// The Gauss–Legendre nodes `μᵢ` and weights `wᵢ` on `(0, 1)`, ascending.
-pub(super) fn hemisphere_nodes(n: usize) -> (Vec<f64>, Vec<f64>) {
+fn hemisphere_nodes(n: usize) -> (Vec<f64>, Vec<f64>) {
     let (x, w) = legendre_nodes(n);
     let mut nodes: Vec<(f64, f64)> = x
         .iter()
@@ -156,10 +157,7 @@ fn azimuth_average(density: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
 
 /// The azimuth-averaged phase function between the streams: `(p₀(μᵢ, μⱼ), p₀(μᵢ, −μⱼ))`
 /// for every pair (symmetric matrices).
-pub(super) fn azimuthal_kernel(
-    density: &impl Fn(f64) -> f64,
-    mu: &[f64],
-) -> (DMatrix<f64>, DMatrix<f64>) {
+fn azimuthal_kernel(density: &impl Fn(f64) -> f64, mu: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = mu.len();
     let sin: Vec<f64> = mu.iter().map(|&m| (1.0 - m * m).max(0.0).sqrt()).collect();
     let mut same = DMatrix::zeros(n, n);
@@ -195,8 +193,9 @@ pub(super) fn azimuthal_kernel(
 /// `R(τ) = R∞ − D₁/τ + D₂/τ² − …` (the diffusion mode, van de Hulst (1980), Ch. 14; the
 /// other modes die exponentially), so Richardson's extrapolation over three successive
 /// doublings, `(8R(τ) − 6R(τ/2) + R(τ/4))/3`, leaves `O(τ⁻³)`, and doubling stops when two
-/// successive extrapolations agree to [`CONVERGED`] — near `τ = 2¹⁷` rather than the `2⁴³`
-/// at which `R` itself stops changing. The extrapolation is non-negative element by element
+/// successive extrapolations agree to [`CONVERGED`] — near `τ = 2¹⁷` to `2²¹` (Henyey–
+/// Greenstein, `g` from 0 to 0.9) rather than the `2⁴⁴` to `2⁴⁸` at which `R` itself stops
+/// changing. The extrapolation is non-negative element by element
 /// (`R` grows with `τ`) and keeps the column sums at 1 to `O(τ⁻³)`.
 fn double_to_half_space(
     a: &DMatrix<f64>,
@@ -309,7 +308,9 @@ impl HalfSpaceReturn {
         for j in 0..n {
             let column = r.column(j);
             let total: f64 = column.iter().sum();
-            returned.push(total);
+            // A conservative half-space returns every photon: its computed column sums
+            // fall short of 1 by the extrapolation's remainder (1e-13 at most) alone.
+            returned.push(if albedo == 1.0 { 1.0 } else { total });
             let mut running = 0.0;
             for i in 0..n {
                 running += column[i];
@@ -348,7 +349,7 @@ impl HalfSpaceReturn {
 
     /// The probability that light entering the half-space across its top plane with
     /// direction cosine `mu_in ∈ (0, 1]` (downward) ever comes back up across that plane:
-    /// the table's column sums `A_j`, interpolated between nodes by the cubic through the
+    /// the table's column sums `A_j` (1 when ω = 1), interpolated between nodes by the cubic through the
     /// four nearest (the returned total is smooth in `mu_in`; linear interpolation would
     /// err by `h² A″/8`, 1.5e-4 at ω = 0.9 on 32 nodes), clamped outside the nodes and to
     /// `[0, 1]`.
