@@ -46,8 +46,8 @@
 //!
 //! A path arrives with any `μ_in`; the table knows the nodes. Between the nodes `k` and
 //! `k + 1` around `μ_in` (clamped outside the nodes), with the linear weights `λ`, `1 − λ`:
-//! the returned total [`HalfSpaceReturn::albedo_of`] is the cubic through the four nearest
-//! column sums `A_j`, and the returned distribution's shape is the mixture
+//! the returned total [`HalfSpaceReturn::albedo_of`] is the cubic in `√μ` through the four
+//! nearest column sums `A_j`, and the returned distribution's shape is the mixture
 //! `λ R[·][k] + (1 − λ) R[·][k+1]`, normalized. A draw picks node `k` with probability
 //! `λ A_k / (λ A_k + (1 − λ) A_{k+1})`, then a stream from that node's column, and carries
 //! the weight `albedo_of(μ_in)`, which does not depend on the draw.
@@ -98,6 +98,8 @@ const MAX_DOUBLINGS: usize = 160;
 pub(super) struct HalfSpaceReturn {
     /// The stream cosines `μᵢ`, ascending.
     mu: Vec<f64>,
+    /// Their square roots, the variable of the interpolation of the albedo.
+    root_mu: Vec<f64>,
     /// The probability `A_j = Σᵢ R[i][j]` that a photon entering in stream `j` returns.
     albedo: Vec<f64>,
     /// Column `j` of the returned distribution, cumulated and normalized:
@@ -325,6 +327,7 @@ impl HalfSpaceReturn {
             cdf[j * n + n - 1] = 1.0;
         }
         HalfSpaceReturn {
+            root_mu: mu.iter().map(|m| m.sqrt()).collect(),
             mu,
             albedo: returned,
             cdf,
@@ -349,10 +352,12 @@ impl HalfSpaceReturn {
 
     /// The probability that light entering the half-space across its top plane with
     /// direction cosine `mu_in ∈ (0, 1]` (downward) ever comes back up across that plane:
-    /// the table's column sums `A_j` (1 when ω = 1), interpolated between nodes by the cubic through the
-    /// four nearest (the returned total is smooth in `mu_in`; linear interpolation would
-    /// err by `h² A″/8`, 1.5e-4 at ω = 0.9 on 32 nodes), clamped outside the nodes and to
-    /// `[0, 1]`.
+    /// the table's column sums `A_j` (1 when ω = 1), interpolated between nodes by the cubic
+    /// in `√μ` through the four nearest, clamped outside the nodes and to `[0, 1]`. The
+    /// returned total is smooth in `mu_in` except at 0, where it goes like `μ ln μ` (so does
+    /// Chandrasekhar's `H`): a cubic in `√μ` follows that 5 times better in the first
+    /// interval and 10 times better beyond than a cubic in `μ`, and linear interpolation
+    /// would err by `h² A″/8`, 1.5e-4 at ω = 0.9 on 32 nodes.
     pub(super) fn albedo_of(&self, mu_in: f64) -> f64 {
         let n = self.mu.len();
         let (k, lambda) = self.bracket(mu_in);
@@ -363,13 +368,14 @@ impl HalfSpaceReturn {
             return lambda * self.albedo[k] + (1.0 - lambda) * self.albedo[k + 1];
         }
         let first = k.saturating_sub(1).min(n - 4);
-        let nodes = &self.mu[first..first + 4];
+        let nodes = &self.root_mu[first..first + 4];
+        let x = mu_in.sqrt();
         let mut sum = 0.0;
-        for (a, &mu_a) in nodes.iter().enumerate() {
+        for (a, &x_a) in nodes.iter().enumerate() {
             let mut basis = 1.0;
-            for (b, &mu_b) in nodes.iter().enumerate() {
+            for (b, &x_b) in nodes.iter().enumerate() {
                 if b != a {
-                    basis *= (mu_in - mu_b) / (mu_a - mu_b);
+                    basis *= (x - x_b) / (x_a - x_b);
                 }
             }
             sum += basis * self.albedo[first + a];
@@ -694,8 +700,7 @@ mod tests {
     #[test]
     fn isotropic_albedo_is_chandrasekhars_plane_albedo() {
         // At the nodes the table is the discrete-ordinate solution; between them the cubic
-        // interpolation follows H to 1e-5 except in the first intervals, where H − 1 grows
-        // like −μ ln μ (an infinite slope at 0) and no polynomial follows it as well.
+        // in √μ follows H, whose slope is infinite at 0 (H − 1 grows like −μ ln μ).
         let nodes = 32;
         for omega in [0.9, 0.99, 0.999] {
             let table = HalfSpaceReturn::new(isotropic, omega, nodes);
@@ -704,9 +709,8 @@ mod tests {
             let between = table.mu.windows(2).map(|p| 0.5 * (p[0] + p[1]));
             for mu in table.mu.iter().copied().chain(between) {
                 let (a, exact) = (table.albedo_of(mu), plane_albedo(mu));
-                let tolerance = if mu < 0.05 { 6e-5 } else { 1e-5 };
                 assert!(
-                    (a - exact).abs() < tolerance,
+                    (a - exact).abs() < 1e-5,
                     "ω {omega}, μ_in {mu}: albedo {a}, Chandrasekhar {exact}"
                 );
             }
