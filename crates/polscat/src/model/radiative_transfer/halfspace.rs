@@ -661,6 +661,25 @@ mod tests {
     }
 
     #[test]
+    fn tables_of_few_streams_keep_energy() {
+        for nodes in 1..=3 {
+            let white = HalfSpaceReturn::new(hg(0.4), 1.0, nodes);
+            let grey = HalfSpaceReturn::new(hg(0.4), 0.9, nodes);
+            for mu_in in [0.05, 0.3, 0.6, 1.0] {
+                assert!((white.albedo_of(mu_in) - 1.0).abs() < 1e-12);
+                let a = grey.albedo_of(mu_in);
+                assert!(
+                    a > 0.0 && a < 1.0,
+                    "{nodes} nodes, μ_in {mu_in}: albedo {a}"
+                );
+                let (mu_out, weight) = grey.sample(mu_in, 0.7, 0.2);
+                assert_eq!(weight, a);
+                assert!(grey.mu.contains(&mu_out));
+            }
+        }
+    }
+
+    #[test]
     fn black_medium_returns_nothing() {
         let table = HalfSpaceReturn::new(hg(0.5), 0.0, 8);
         for mu_in in [0.01, 0.5, 1.0] {
