@@ -934,12 +934,15 @@ mod tests {
         for nodes in [16, 24, 32] {
             for g in [0.3, 0.7] {
                 for omega in [1.0, 0.999] {
-                    let repeats = 20;
-                    let start = std::time::Instant::now();
-                    for _ in 0..repeats {
-                        std::hint::black_box(HalfSpaceReturn::new(hg(g), omega, nodes));
-                    }
-                    let each = start.elapsed() / repeats;
+                    // The fastest of 20 builds: the machine may be shared.
+                    let each = (0..20)
+                        .map(|_| {
+                            let start = std::time::Instant::now();
+                            std::hint::black_box(HalfSpaceReturn::new(hg(g), omega, nodes));
+                            start.elapsed()
+                        })
+                        .min()
+                        .unwrap();
                     println!("nodes {nodes}, g {g}, ω {omega}: {each:?}");
                 }
             }
