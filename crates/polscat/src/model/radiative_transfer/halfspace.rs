@@ -646,15 +646,26 @@ mod tests {
         // Henyey–Greenstein with g = 0 is isotropic scattering.
         for g in [0.0, 0.3, 0.7, 0.9, -0.7] {
             for nodes in [16, 32] {
+                // The computed reflection's column sums, which the table then takes as 1.
+                let (mu, w) = hemisphere_nodes(nodes);
+                let (a, c) = generators(hg(g), 1.0, &mu, &w);
+                let r = double_to_half_space(&a, &c, 1.0, &mu, THIN_LAYER, true);
+                for j in 0..nodes {
+                    let returned = r.column(j).sum();
+                    assert!(
+                        (returned - 1.0).abs() < 1e-12,
+                        "g {g}, {nodes} nodes, stream {j}: returns {returned}"
+                    );
+                }
                 let table = HalfSpaceReturn::new(hg(g), 1.0, nodes);
                 for mu_in in [1e-4, 0.01, 0.1, 0.25, 0.5, 0.77, 0.9, 0.999, 1.0] {
-                    let a = table.albedo_of(mu_in);
+                    let albedo = table.albedo_of(mu_in);
                     assert!(
-                        (a - 1.0).abs() < 1e-12,
-                        "g {g}, {nodes} nodes, μ_in {mu_in}: albedo {a}"
+                        (albedo - 1.0).abs() < 1e-15,
+                        "μ_in {mu_in}: albedo {albedo}"
                     );
                     let (_, weight) = table.sample(mu_in, 0.3, 0.6);
-                    assert_eq!(weight, a);
+                    assert_eq!(weight, albedo);
                 }
             }
         }
@@ -663,10 +674,14 @@ mod tests {
     #[test]
     fn tables_of_few_streams_keep_energy() {
         for nodes in 1..=3 {
-            let white = HalfSpaceReturn::new(hg(0.4), 1.0, nodes);
+            let (mu, w) = hemisphere_nodes(nodes);
+            let (a, c) = generators(hg(0.4), 1.0, &mu, &w);
+            let white = double_to_half_space(&a, &c, 1.0, &mu, THIN_LAYER, true);
+            for j in 0..nodes {
+                assert!((white.column(j).sum() - 1.0).abs() < 1e-12, "{nodes} nodes");
+            }
             let grey = HalfSpaceReturn::new(hg(0.4), 0.9, nodes);
             for mu_in in [0.05, 0.3, 0.6, 1.0] {
-                assert!((white.albedo_of(mu_in) - 1.0).abs() < 1e-12);
                 let a = grey.albedo_of(mu_in);
                 assert!(
                     a > 0.0 && a < 1.0,
