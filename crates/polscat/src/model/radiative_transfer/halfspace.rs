@@ -465,9 +465,9 @@ mod tests {
         (nodes, weights)
     }
 
-    /// Chandrasekhar's H-function of isotropic scattering with albedo ω, by iterating
-    /// `1/H(μ) = √(1−ω) + (ω/2) ∫₀¹ μ′H(μ′)/(μ + μ′) dμ′` (Radiative Transfer (1950),
-    /// Ch. V, Eq. 22) on a graded grid, then evaluating the right side at any `μ`.
+    /// Chandrasekhar's H-function of isotropic scattering with albedo ω, by iterating its
+    /// equation `H(μ) = 1/(1 − (ω/2) μ ∫₀¹ H(μ′)/(μ + μ′) dμ′)` (Radiative Transfer (1950),
+    /// Ch. V) on a graded grid, then evaluating the right side at any `μ`.
     struct HFunction {
         omega: f64,
         x: Vec<f64>,
@@ -507,7 +507,8 @@ mod tests {
         }
     }
 
-    /// H by its closed form (Chandrasekhar (1950), Ch. V, Sec. 39; Fox (1961)):
+    /// H by the explicit solution of its equation (a Wiener–Hopf factorization), for
+    /// isotropic scattering
     /// `ln H(μ) = −(μ/π) ∫₀^{π/2} ln(1 − ω θ cot θ) / (cos²θ + μ² sin²θ) dθ`.
     fn h_closed_form(omega: f64, mu: f64) -> f64 {
         let (t, v) = graded_nodes(PI / 4.0, 1e-9, 24);
@@ -531,8 +532,7 @@ mod tests {
         (-mu / PI * integral).exp()
     }
 
-    /// The generators of [`HalfSpaceReturn::new`], and the worst deviation of a column of
-    /// the unnormalized scattering probabilities from 1.
+    /// The generators `A`, `C` of [`HalfSpaceReturn::new`].
     fn generators(
         density: impl Fn(f64) -> f64,
         albedo: f64,
@@ -725,7 +725,7 @@ mod tests {
                 "ω {omega}: ∫H = {alpha0}, not {exact}"
             );
         }
-        // Conservative scattering, Chandrasekhar (1950), Table XIII: H(0.5) = 2.0128,
+        // Conservative scattering, Chandrasekhar's (1950) table of H: H(0.5) = 2.0128,
         // H(1) = 2.9078.
         assert!((h_closed_form(1.0, 0.5) - 2.0128).abs() < 1e-4);
         assert!((h_closed_form(1.0, 1.0) - 2.9078).abs() < 1e-4);
