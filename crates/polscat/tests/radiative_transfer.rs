@@ -350,13 +350,9 @@ fn depolarizing_pigment_keeps_less_polarization_in_multiply_scattered_light() {
 
 /// The pigment phase matrix of a model with the given extra keys (`n = 1`, rayleigh-hg).
 fn pigment(keys: &str) -> polscat::model::RadiativeTransfer {
-    let m = rt(&format!(
+    pigment_model(&format!(
         "n = 1.0\nphase = \"rayleigh-hg\"\ng = 0.4\n{keys}"
-    ));
-    match &m.components()[0].component {
-        polscat::Component::RadiativeTransfer(r) => r.clone(),
-        _ => unreachable!(),
-    }
+    ))
 }
 
 /// A direction of polar angle `theta` (degrees) in the x–z plane.
@@ -482,4 +478,38 @@ fn pigment_without_polarizance_leaves_unpolarized_light_unpolarized_when_index_m
         e.value
     );
     assert!(e.value[(1, 1)] > 5.0 * e.stderr[(1, 1)], "{}", e.value);
+}
+
+#[test]
+fn deep_return_of_the_half_space_matches_tracing_the_excursions() {
+    // Beneath the deep plane the walk takes one draw from the half-space's return instead
+    // of tracing its excursion; the estimates agree within their errors, lossless and
+    // absorbing, flat and rough (the paths coincide until their first deep crossing).
+    for keys in [
+        "n = 1.5\ng = 0.3\nalbedo = 1\nsamples = 2048",
+        "n = 1.5\nslopes = { distribution = \"gaussian\", rms = 0.3 }\ng = 0.7\nalbedo = 0.999\nsamples = 2048",
+    ] {
+        let m = pigment_model(keys);
+        let traced = m.with_deep_return(false);
+        for g in [geometry(60.0, 0.0, 0.0), geometry(60.0, 70.0, 180.0), geometry(20.0, 45.0, 90.0)] {
+            let (a, b) = (m.estimate(&g), traced.estimate(&g));
+            for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1), (2, 2), (3, 3)] {
+                let se = a.stderr[(i, j)].hypot(b.stderr[(i, j)]);
+                assert!(
+                    (a.value[(i, j)] - b.value[(i, j)]).abs() < 4.0 * se,
+                    "{keys} {g:?} m{i}{j}: {} vs {} ± {se}",
+                    a.value[(i, j)],
+                    b.value[(i, j)]
+                );
+            }
+        }
+    }
+}
+
+/// The `radiative-transfer` component of a model with the given keys.
+fn pigment_model(keys: &str) -> polscat::model::RadiativeTransfer {
+    match &rt(keys).components()[0].component {
+        polscat::Component::RadiativeTransfer(r) => r.clone(),
+        _ => unreachable!(),
+    }
 }

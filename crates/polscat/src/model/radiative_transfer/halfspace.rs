@@ -52,8 +52,6 @@
 //! `λ A_k / (λ A_k + (1 − λ) A_{k+1})`, then a stream from that node's column, and carries
 //! the weight `albedo_of(μ_in)`, which does not depend on the draw.
 
-#![cfg_attr(not(test), allow(dead_code))]
-
 use crate::polar::fresnel::legendre_nodes;
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
@@ -94,7 +92,7 @@ const MAX_DOUBLINGS: usize = 160;
 /// value spread within a node's share of `(0, 1)` would need the reflection between the
 /// nodes, which the table does not have, and would change the very moments the quadrature
 /// gets right; the path it starts is at least ten mean free paths from anything observed.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub(super) struct HalfSpaceReturn {
     /// The stream cosines `μᵢ`, ascending.
     mu: Vec<f64>,

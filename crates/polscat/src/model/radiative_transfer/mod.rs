@@ -51,6 +51,18 @@
 //! * **Depolarized steps** draw their direction without an s/p basis (unpolarized light
 //!   scatters alike in any frame about the ray) and find the basis again only at the
 //!   interface and for the flights they store.
+//! * **Deep excursions.** Nothing beneath a plane deep in a half-space ([`deep_depth`]:
+//!   12 mean free paths, or 5 transport mean free paths when deeper) reaches the interface
+//!   directly but with probability below `e^{−12}`, yet a walk in depth alone at `ω ≈ 1`
+//!   spends most of its scatterings there. Each excursion beneath the plane is therefore one
+//!   draw from the return of a homogeneous half-space (scalar transport, azimuth-averaged,
+//!   by adding–doubling on Gauss nodes: [`HalfSpaceReturn`]): the light that crossed the
+//!   plane downward with direction cosine `μ` comes back up across it with the probability
+//!   `A(μ)` (its weight is multiplied by it; `A = 1` when `ω = 1`) and a direction cosine
+//!   drawn from the half-space's reflection, then flies on from the plane. Its scatterings
+//!   beneath the plane are not counted as orders. What it neglects: the light that would
+//!   meet the interface straight from beneath the plane (dropped, below `e^{−12}` of what
+//!   reaches the plane), and the quadrature of the doubling.
 //! * **The tail of high orders.** In a conservative half-space the chance of more than `m`
 //!   scatterings falls only like `m^{−1/2}`. Paths are traced to [`TRACED_ORDERS`]
 //!   scatterings (a depolarized step costs a few tens of nanoseconds). Light still inside
@@ -109,6 +121,7 @@ mod tests;
 
 pub use escape::flight_escape;
 use escape::{escape_table, EscapeTable};
+use halfspace::HalfSpaceReturn;
 use next_event::Facets;
 pub use paths::Paths;
 
@@ -178,7 +191,41 @@ pub struct RadiativeTransfer {
     /// `R` of THEORY.md Sec. 5 (the tail's diffuse source).
     internal_reflectance: f64,
     escape: Arc<EscapeTable>,
+    /// The return of a half-space beneath the deep plane, for walks in depth alone; `None`
+    /// for a finite layer, or when switched off to measure what it neglects.
+    deep: Option<Arc<DeepReturn>>,
     cache: PathCache,
+}
+
+/// The excursions of depolarized walks beneath a plane deep in a half-space, as one draw
+/// each from the half-space's return (module docs, "Deep excursions").
+#[derive(Debug, PartialEq)]
+struct DeepReturn {
+    /// The optical depth of the plane.
+    depth: f64,
+    table: HalfSpaceReturn,
+}
+
+/// Gauss nodes per hemisphere of the half-space return's adding–doubling.
+pub const DEEP_RETURN_NODES: usize = 32;
+
+/// The depth (extinction mean free paths) of the plane beneath which walks in depth alone
+/// take the half-space's return: 12, or 5 transport mean free paths `5/(1 − |g|)` when that
+/// is deeper. Light from beneath it meets the interface directly with probability below
+/// `e^{−12}` ≈ 6e-6, which is what the return neglects.
+fn deep_depth(phase: &PhaseFunction) -> f64 {
+    (5.0 / (1.0 - phase.hg.g().abs())).max(12.0)
+}
+
+/// The deep return of a half-space of the given phase function and albedo.
+fn deep_return(phase: &PhaseFunction, albedo: f64, thickness: f64) -> Option<Arc<DeepReturn>> {
+    if thickness.is_finite() {
+        return None;
+    }
+    Some(Arc::new(DeepReturn {
+        depth: deep_depth(phase),
+        table: HalfSpaceReturn::new(|c| phase.density(c), albedo, DEEP_RETURN_NODES),
+    }))
 }
 
 /// The paths of the angles of incidence traced most recently. Paths are a pure function of
@@ -416,6 +463,7 @@ impl RadiativeTransfer {
             traced_orders: TRACED_ORDERS,
             internal_reflectance: internal_diffuse_reflectance(n),
             escape: Arc::new(escape_table(n, None, slopes, thickness, &phase)),
+            deep: deep_return(&phase, albedo, thickness),
             cache: PathCache::default(),
         })
     }
@@ -605,6 +653,20 @@ impl RadiativeTransfer {
     pub fn with_azimuth_orders(&self, orders: u32) -> Self {
         RadiativeTransfer {
             azimuth_orders: orders,
+            ..self.clone()
+        }
+    }
+
+    /// The same model with the excursions of its walks beneath the deep plane traced step
+    /// by step (`false`) rather than drawn from the half-space's return (the default), for
+    /// measuring what the return neglects.
+    pub fn with_deep_return(&self, on: bool) -> Self {
+        RadiativeTransfer {
+            deep: if on {
+                deep_return(&self.phase, self.albedo, self.thickness)
+            } else {
+                None
+            },
             ..self.clone()
         }
     }

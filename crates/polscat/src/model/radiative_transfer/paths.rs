@@ -589,6 +589,32 @@ impl RadiativeTransfer {
                     ell,
                 });
             }
+            if let Some(deep) = &self.deep {
+                if kz_new < 0.0 && z <= deep.depth && z - ell * kz_new > deep.depth {
+                    // The flight crosses the deep plane downward: the whole excursion
+                    // beneath it is one draw of the half-space's return (module docs).
+                    let (mu_out, returned) = deep.table.sample(-kz_new, rng.gen(), rng.gen());
+                    s *= returned;
+                    if !roulette(&mut s, rng) {
+                        return Walk::Absorbed;
+                    }
+                    // The light comes back up across the plane and flies on afresh; with
+                    // probability e^{−depth/μ} it would meet the interface straight from
+                    // beneath the plane, which is dropped (module docs).
+                    let ell_up: f64 = rng.sample(Exp1);
+                    if ell_up * mu_out >= deep.depth {
+                        return Walk::Absorbed;
+                    }
+                    from = deep.depth;
+                    z = deep.depth - ell_up * mu_out;
+                    kz = mu_out;
+                    m += 1;
+                    if m > last {
+                        return Walk::Beyond { s };
+                    }
+                    continue;
+                }
+            }
             from = z;
             z -= ell * kz_new;
             kz = kz_new;
