@@ -402,3 +402,60 @@ fn ptfe_data_turned_the_other_way_fit_worse_than_in_the_sp_basis() {
         assert!(backward[k].0 > as_read[k].0, "model {k}");
     }
 }
+
+#[test]
+fn pigment_polarizance_and_retardance_fit_ptfe_better_and_give_its_circular_polarization() {
+    // The README's models (d) and (e), evaluated with fewer paths (the relative facts
+    // survive the Monte Carlo error): the pigment's own polarizance and
+    // retardance lower χ² of the polarization elements several-fold, and give the data's
+    // negative circular polarization for 45° incident light (Pc = m32/m00 in the plane,
+    // −0.05 … −0.07 at θi = 60°, θs = 45…65°), which (d) has not (no total internal reflection at
+    // n ≈ 1.06).
+    let d = data();
+    let evaluate = |file: &str| {
+        let text = std::fs::read_to_string(example(file))
+            .unwrap()
+            .replace("samples = 2048", "samples = 512");
+        let problem = ScanFit::new(&text, file, &d, &["n".parse().unwrap()]).unwrap();
+        let rows = problem.compare(&problem.start()).unwrap();
+        let chi2 = |names: &[&str]| -> f64 {
+            rows.iter()
+                .filter(|c| names.contains(&c.quantity.to_string().as_str()))
+                .map(|c| c.residual * c.residual)
+                .sum()
+        };
+        let pol = chi2(&["m01", "m10", "m02", "m20"]);
+        let all = chi2(&[
+            "m00", "m01", "m02", "m03", "m10", "m11", "m12", "m13", "m20", "m21", "m22", "m23",
+            "m30", "m31", "m32", "m33",
+        ]);
+        // Pc of 45° light in the plane (s/p basis), on the specular side, θs = 55…75°.
+        let g: Vec<Geometry> = [55.0, 65.0, 75.0]
+            .iter()
+            .map(|&t| Geometry::from_degrees(60.0, t, 0.0).unwrap())
+            .collect();
+        // (At the committed 2048 paths: Pc is a few hundredths, as large as the Monte Carlo
+        // error of 512 paths.)
+        let committed = std::fs::read_to_string(example(file)).unwrap();
+        let model = parse_model(&committed, file).unwrap();
+        let pc: Vec<f64> = model
+            .estimate_many(&g)
+            .iter()
+            .map(|e| {
+                let m = e.value;
+                (m[(3, 0)] + m[(3, 2)]) / (m[(0, 0)] + m[(0, 2)])
+            })
+            .collect();
+        (all, pol, pc)
+    };
+    let (all_d, pol_d, pc_d) = evaluate("facet-radiative-transfer-fitted.toml");
+    let (all_e, pol_e, pc_e) = evaluate("facet-radiative-transfer-retarding-fitted.toml");
+    println!("(d) χ² {all_d:.0}, m01 m10 m02 m20 {pol_d:.0}, Pc {pc_d:?}");
+    println!("(e) χ² {all_e:.0}, m01 m10 m02 m20 {pol_e:.0}, Pc {pc_e:?}");
+    assert!(all_e < 0.9 * all_d);
+    assert!(pol_e < 0.5 * pol_d);
+    for (x, y) in pc_d.iter().zip(&pc_e) {
+        assert!(x.abs() < 0.005, "(d) Pc {x}");
+        assert!(*y < -0.02, "(e) Pc {y}");
+    }
+}
