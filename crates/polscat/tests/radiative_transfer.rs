@@ -513,3 +513,31 @@ fn pigment_model(keys: &str) -> polscat::model::RadiativeTransfer {
         _ => unreachable!(),
     }
 }
+
+#[test]
+fn multiply_scattered_light_is_as_polarized_as_an_independent_tracer_measured() {
+    // THEORY.md Sec. 13: with an independent polarized path tracer (θi = 60°, unpolarized
+    // light, n = 1, ω = 1, rayleigh-hg g = 0), the multiply scattered light alone has
+    // m10/m00 of +0.09 to +0.13 near θs = 0…30° and −0.08 in backscatter, where the
+    // depolarized bulk has 0.
+    let m =
+        rt("n = 1.0\nphase = \"rayleigh-hg\"\ng = 0.0\nalbedo = 1\nmin_order = 2\nsamples = 4096");
+    let ratio = |ts: f64, ps: f64| {
+        let e = m.estimate(&geometry(60.0, ts, ps));
+        (
+            e.value[(1, 0)] / e.value[(0, 0)],
+            e.stderr[(1, 0)] / e.value[(0, 0)],
+        )
+    };
+    for ts in [0.0, 10.0, 20.0, 30.0] {
+        let (r, se) = ratio(ts, 0.0);
+        assert!(
+            r > 0.09 - 4.0 * se && r < 0.13 + 4.0 * se,
+            "θs {ts}: {r} ± {se}"
+        );
+    }
+    for ts in [70.0, 80.0] {
+        let (r, se) = ratio(ts, 180.0);
+        assert!((r + 0.08).abs() < 0.015 + 4.0 * se, "θs −{ts}: {r} ± {se}");
+    }
+}
