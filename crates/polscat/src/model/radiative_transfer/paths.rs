@@ -125,11 +125,12 @@ impl RadiativeTransfer {
             .with_min_len(16)
             .map(|i| self.trace(i, theta_i, &k_i, &b_i, &facets))
             .collect();
+        // Sized once: growing the lists flight by flight copies them again and again.
         let mut paths = Paths {
             theta_i,
             records: Vec::with_capacity(traced.len()),
-            polarized: Vec::new(),
-            depolarized: Vec::new(),
+            polarized: Vec::with_capacity(traced.iter().map(|t| t.polarized.len()).sum()),
+            depolarized: Vec::with_capacity(traced.iter().map(|t| t.depolarized.len()).sum()),
         };
         for t in traced {
             let p0 = paths.polarized.len() as u32;
