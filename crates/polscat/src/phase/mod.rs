@@ -175,6 +175,23 @@ impl PhaseFunction {
     /// `π̂·p̂ = ê·ŝ`, so both follow from `ê`'s components in the two bases.
     #[inline]
     pub fn rayleigh_jones(k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> (RealJones, f64) {
+        let (cos_theta, [a, b, c, d]) = Self::scattering_plane(k1, b1, k2, b2);
+        // R_out = [[c, −d], [d, c]] times diag(1, cos θ) R_in = [[a, b], [−b cos θ, a cos θ]].
+        let (ic, id) = (-b * cos_theta, a * cos_theta);
+        let j = RealJones::new(
+            c * a + -d * ic,
+            c * b + -d * id,
+            d * a + c * ic,
+            d * b + c * id,
+        );
+        (j, cos_theta)
+    }
+
+    /// `cos θ` and the components `(ê·ŝ₁, ê·p̂₁, ê·ŝ₂, ê·p̂₂)` of the scattering plane's
+    /// normal `ê = unit(k₁ × k₂)` in the two rays' s/p bases (`ê = ŝ₁` at `θ = 0` or `π`):
+    /// the rotations of [`PhaseFunction::rayleigh_jones`].
+    #[inline]
+    fn scattering_plane(k1: &Vec3, b1: &SpBasis, k2: &Vec3, b2: &SpBasis) -> (f64, [f64; 4]) {
         let cos_theta = k1.dot(k2).clamp(-1.0, 1.0);
         let cross = k1.cross(k2);
         let len = cross.norm();
@@ -185,17 +202,10 @@ impl PhaseFunction {
         } else {
             b1.s
         };
-        let (a, b) = (e.dot(&b1.s), e.dot(&b1.p));
-        let (c, d) = (e.dot(&b2.s), e.dot(&b2.p));
-        // R_out = [[c, −d], [d, c]] times diag(1, cos θ) R_in = [[a, b], [−b cos θ, a cos θ]].
-        let (ic, id) = (-b * cos_theta, a * cos_theta);
-        let j = RealJones::new(
-            c * a + -d * ic,
-            c * b + -d * id,
-            d * a + c * ic,
-            d * b + c * id,
-        );
-        (j, cos_theta)
+        (
+            cos_theta,
+            [e.dot(&b1.s), e.dot(&b1.p), e.dot(&b2.s), e.dot(&b2.p)],
+        )
     }
 
     /// The Mueller phase matrix (sr⁻¹) from `k₁` to `k₂` between their s/p bases.
@@ -244,16 +254,7 @@ impl PhaseFunction {
             return self.mueller(k1, b1, k2, b2);
         }
         // The factors of rayleigh_jones, with the in-plane amplitude cos θ made complex.
-        let c = k1.dot(k2).clamp(-1.0, 1.0);
-        let cross = k1.cross(k2);
-        let len = cross.norm();
-        let e = if len > 1e-9 {
-            cross * (1.0 / len)
-        } else {
-            b1.s
-        };
-        let (a, b) = (e.dot(&b1.s), e.dot(&b1.p));
-        let (cc, d) = (e.dot(&b2.s), e.dot(&b2.p));
+        let (c, [a, b, cc, d]) = Self::scattering_plane(k1, b1, k2, b2);
         let sin_t = (1.0 - c * c).max(0.0).sqrt();
         let gamma = Complex::from_polar(c, delta_max * sin_t);
         // R_out = [[cc, −d], [d, cc]]; diag(1, γ) R_in = [[a, b], [−b γ, a γ]].
