@@ -12,6 +12,10 @@
 //!
 //! `… -- azimuth`: what tracing depolarized paths in depth alone neglects, against the same
 //! models traced in three dimensions throughout (in and out of the plane, flat and rough).
+//!
+//! `… -- deep`: what the deep return of a half-space neglects and saves, against the same
+//! models with every excursion beneath the deep plane traced step by step (the scan of
+//! `scan`, flat and rough, lossless and absorbing).
 
 use polscat::model::{RadiativeTransfer, TRACED_ORDERS};
 use polscat::{parse_model, Component, Estimate, Geometry, Model};
@@ -224,11 +228,70 @@ fn azimuth() {
     }
 }
 
+/// What the deep return of a half-space neglects, and what it saves: the same models with
+/// every excursion beneath the deep plane traced step by step.
+fn deep() {
+    let geometries = in_plane(60.0, -89, 89, 1);
+    let t = 60f64.to_radians();
+    println!("deep return (default) against excursions traced step by step, 65 536 paths:");
+    println!(
+        "{:>7} {:>6} {:>5} {:>10} {:>14} {:>12} {:>12}",
+        "albedo", "rms", "g", "max |Δ|/σ", "mean Δm00/m00", "trace (s)", "traced (s)"
+    );
+    for (albedo, rms, g) in [
+        (1.0, 0.0, 0.3),
+        (0.999, 0.0, 0.3),
+        (0.999, 0.3, 0.7),
+        (1.0, 0.25, 0.69),
+    ] {
+        let slopes = if rms > 0.0 {
+            format!("slopes = {{ distribution = \"gaussian\", rms = {rms} }}\n")
+        } else {
+            String::new()
+        };
+        let m = parse_model(
+            &format!(
+                "[[component]]\ntype = \"radiative-transfer\"\nn = 1.5\n{slopes}phase = \"rayleigh-hg\"\ng = {g}\nalbedo = {albedo}\nsamples = 65536\n"
+            ),
+            "deep.toml",
+        )
+        .unwrap();
+        let Component::RadiativeTransfer(rt) = &m.components()[0].component else {
+            unreachable!()
+        };
+        let traced = rt.with_deep_return(false);
+        let timed = |model: &RadiativeTransfer| {
+            let c0 = cpu_seconds();
+            let paths = model.trace_paths(t);
+            let cpu = cpu_seconds() - c0;
+            let e: Vec<Estimate> = geometries
+                .iter()
+                .map(|x| model.estimate_with(&paths, x))
+                .collect();
+            (e, cpu)
+        };
+        let (a, ta) = timed(rt);
+        let (b, tb) = timed(&traced);
+        let (_, _, _, _, sigmas) = compare(&a, &b);
+        let mean = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x.value[(0, 0)] - y.value[(0, 0)]) / y.value[(0, 0)])
+            .sum::<f64>()
+            / a.len() as f64;
+        println!(
+            "{albedo:>7} {rms:>6} {g:>5} {sigmas:>10.2} {:>13.3}% {ta:>12.2} {tb:>12.2}",
+            mean * 100.0
+        );
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("truncation") => truncation(),
         Some("azimuth") => azimuth(),
+        Some("deep") => deep(),
         Some("scan") | None => {
             let paths: Vec<usize> = args.iter().skip(1).map(|s| s.parse().unwrap()).collect();
             scan(if paths.is_empty() {
