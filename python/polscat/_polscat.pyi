@@ -153,6 +153,7 @@ def fit(
     max_iterations: int = 200,
     basis: _Basis = "psps",
     wavelength: float | None = None,
+    difference_step: float | None = None,
 ) -> FitResult:
     """Fits a model file to a measured data file, as ``polscat fit MODEL DATA --free ...``.
 
@@ -165,7 +166,9 @@ def fit(
     of rows without a ``basis`` column: the model is converted into it (THEORY.md
     Sec. 12). ``wavelength`` (µm, as ``--wavelength``) is the wavelength of data rows
     without a ``wavelength`` column (default: the model file's); rows with one are
-    compared with the model at theirs."""
+    compared with the model at theirs. ``difference_step`` is ``--difference-step``, the
+    relative step of the finite-difference Jacobian (default 1.5e-8; at least 1e-3 for a
+    model with Monte Carlo components)."""
 
 def color(
     model: str | PathLike[str] | dict[str, object] | Model,

@@ -99,3 +99,22 @@ def test_fit_refuses_bad_free_parameters_with_the_command_line_message():
         polscat.fit(start, data, [])
     with pytest.raises(ValueError, match="cannot read the model file"):
         polscat.fit(EXAMPLES / "absent.toml", data, ["g"])
+    with pytest.raises(ValueError, match="difference step 0.7 is out of range"):
+        polscat.fit(start, data, ["g"], difference_step=0.7)
+
+
+def test_a_larger_difference_step_is_the_command_lines_and_moves_the_solver(tmp_path):
+    # difference_step is --difference-step: the same fitted file and report; and the
+    # solver does use it (a coarse Jacobian takes it along another path).
+    start, data = EXAMPLES / "red-paint-start.toml", EXAMPLES / "fit-demo-synthetic.csv"
+    fitted, report = tmp_path / "fitted.toml", tmp_path / "report.json"
+    args = ["fit", start, data, "-o", fitted, "--report", report, "--difference-step", "0.05"]
+    for f in DEMO_FREE:
+        args += ["--free", f]
+    out = run_cli(*args)
+    assert out.returncode == 0, out.stderr
+    coarse = polscat.fit(start, data, DEMO_FREE, difference_step=0.05)
+    assert coarse.toml == fitted.read_text()
+    assert coarse.report == json.loads(report.read_text())
+    default = polscat.fit(start, data, DEMO_FREE)
+    assert coarse.report["evaluations"] != default.report["evaluations"]

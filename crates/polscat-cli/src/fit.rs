@@ -55,6 +55,11 @@ pub struct FitArgs {
     /// Iteration limit of the solver.
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
+    /// Relative step of the finite-difference Jacobian (default 1.5e-8; at least 1e-3 for a
+    /// model with Monte Carlo components, whose χ² at a fixed seed ripples on small scales:
+    /// a larger step, e.g. 1e-2, spans more of the ripples).
+    #[arg(long, value_name = "REL")]
+    pub difference_step: Option<f64>,
 }
 
 pub fn run(a: FitArgs) -> anyhow::Result<()> {
@@ -76,7 +81,8 @@ pub fn run(a: FitArgs) -> anyhow::Result<()> {
         .with_basis(a.basis.basis)
         .with_filters(a.filters)
         .with_wavelength(a.wavelength.wavelength)
-        .with_max_iterations(a.max_iterations);
+        .with_max_iterations(a.max_iterations)
+        .with_difference_step(a.difference_step);
     let job = FitJob::prepare(&request)?;
 
     let bar = (job.problem().is_monte_carlo()? && std::io::stderr().is_terminal()).then(|| {

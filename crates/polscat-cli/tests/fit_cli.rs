@@ -104,7 +104,7 @@ fn a_fit_that_fails_writes_nothing_and_says_why() {
     let start = examples().join("red-paint-start.toml");
     let data = examples().join("fit-demo-synthetic.csv");
     let png = dir.join("fit.png");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
         (
             &["--free", "g", "--plot", png.to_str().unwrap()],
             "written as SVG",
@@ -123,6 +123,10 @@ fn a_fit_that_fails_writes_nothing_and_says_why() {
         (
             &["--free", "g", "--max-iterations", "1"],
             "did not converge",
+        ),
+        (
+            &["--free", "g", "--difference-step", "0"],
+            "difference step 0 is out of range",
         ),
     ];
     for (free, needle) in cases {

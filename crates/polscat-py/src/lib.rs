@@ -729,17 +729,15 @@ impl FitResult {
 /// parameters named in `free` (each "PATH" or "PATH=LO:HI", PATH as `component[I].KEY`,
 /// `component[I].slopes.rms`, or a bare key for that key of every component, tied;
 /// `KEY.cauchy[J]` for a Cauchy coefficient, a trailing `@each` for one value per
-/// wavelength of the data) are
-/// adjusted to minimize chi-square over every quantity in the data, weighted by its _err
-/// columns. `polarization` is the incident state of rows without a polarization column,
-/// `basis` the polarization basis of rows without a basis column (as `--basis`: the model
-/// is converted into it). `wavelength` (µm) is the wavelength of the rows without a
-/// wavelength column (as `--wavelength`; default: the model file's); rows with one are
-/// compared with the model at theirs. Returns a FitResult (fitted model, its text, the
-/// report).
+/// wavelength of the data) are adjusted to minimize chi-square over every quantity in the
+/// data, weighted by its _err columns. `polarization` is the incident state of rows
+/// without a polarization column, `basis` the polarization basis of rows without a basis
+/// column (as `--basis`: the model is converted into it). `wavelength` (µm) is the
+/// wavelength of the rows without a wavelength column (as `--wavelength`; default: the
+/// model file's); rows with one are compared with the model at theirs. `difference_step`
+/// is `--difference-step`. Returns a FitResult (fitted model, its text, the report).
 #[pyfunction]
-#[pyo3(signature = (model, data, free, *, polarization = None, max_iterations = 200, basis = "psps", wavelength = None))]
-// The Python signature: the files, the free parameters and keyword options.
+#[pyo3(signature = (model, data, free, *, polarization = None, max_iterations = 200, basis = "psps", wavelength = None, difference_step = None))]
 #[allow(clippy::too_many_arguments)]
 fn fit(
     py: Python<'_>,
@@ -750,6 +748,7 @@ fn fit(
     max_iterations: usize,
     basis: &str,
     wavelength: Option<f64>,
+    difference_step: Option<f64>,
 ) -> PyResult<FitResult> {
     let basis = parse_basis(basis)?;
     let pol = match polarization {
@@ -768,7 +767,8 @@ fn fit(
         .with_wavelength(wavelength)
         .with_polarization(pol)
         .with_basis(basis)
-        .with_max_iterations(max_iterations);
+        .with_max_iterations(max_iterations)
+        .with_difference_step(difference_step);
     let outcome = py
         .detach(|| FitJob::prepare(&request)?.run(|_| {}))
         .map_err(value_error)?;

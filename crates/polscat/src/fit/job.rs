@@ -29,6 +29,9 @@ pub struct FitRequest {
     pub filters: Vec<RowFilter>,
     /// The solver's iteration limit.
     pub max_iterations: usize,
+    /// The relative step of the forward-difference Jacobian (`None`: the solver's default,
+    /// raised to [`super::MONTE_CARLO_DIFFERENCE_STEP`] for Monte Carlo models).
+    pub difference_step: Option<f64>,
     /// The vacuum wavelength (µm) of the data rows without a `wavelength` column
     /// (`None`: the model file's).
     pub wavelength: Option<f64>,
@@ -47,6 +50,7 @@ impl FitRequest {
             basis: Basis::Psps,
             filters: Vec::new(),
             max_iterations: 200,
+            difference_step: None,
             wavelength: None,
         }
     }
@@ -81,6 +85,15 @@ impl FitRequest {
         self.max_iterations = max_iterations;
         self
     }
+
+    /// The same request with another relative step of the forward-difference Jacobian.
+    /// For a model with Monte Carlo components the step is at least
+    /// [`super::MONTE_CARLO_DIFFERENCE_STEP`]; a larger one spans more of the ripples that
+    /// the paths' discrete choices leave in χ² at a fixed seed.
+    pub fn with_difference_step(mut self, step: Option<f64>) -> Self {
+        self.difference_step = step;
+        self
+    }
 }
 
 /// A fit set up and ready to run: the files read, the problem built.
@@ -109,9 +122,15 @@ impl FitJob {
     ///
     /// # Errors
     /// [`FitError::Config`] for an unreadable or invalid model file, [`FitError::Data`]
-    /// for the data file, the set-up errors of [`ScanFit::new`], or [`FitError::Basis`]
-    /// naming the line of the first data row whose basis is undefined at its geometry.
+    /// for the data file, the set-up errors of [`ScanFit::new`], [`FitError::Basis`]
+    /// naming the line of the first data row whose basis is undefined at its geometry, or
+    /// [`FitError::DifferenceStep`].
     pub fn prepare(request: &FitRequest) -> Result<Self, FitError> {
+        if let Some(x) = request.difference_step {
+            if !(x.is_finite() && x > 0.0 && x < 0.5) {
+                return Err(FitError::DifferenceStep(x));
+            }
+        }
         let model_origin = request.model.display().to_string();
         let text = std::fs::read_to_string(&request.model).map_err(|e| ConfigError::Read {
             origin: model_origin.clone(),
@@ -129,7 +148,13 @@ impl FitJob {
         Ok(FitJob {
             problem,
             model_origin,
-            solver: LevenbergMarquardt::new().with_max_iterations(request.max_iterations),
+            solver: {
+                let solver = LevenbergMarquardt::new().with_max_iterations(request.max_iterations);
+                match request.difference_step {
+                    Some(step) => solver.with_difference_step(step),
+                    None => solver,
+                }
+            },
         })
     }
 

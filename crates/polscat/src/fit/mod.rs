@@ -130,6 +130,9 @@ pub enum FitError {
     /// No free parameter was given.
     #[error("nothing to fit: give at least one free parameter")]
     NothingFree,
+    /// A difference step outside `(0, 0.5)`.
+    #[error("difference step {0} is out of range; valid: 0 < step < 0.5")]
+    DifferenceStep(f64),
     /// The model text could not be edited.
     #[error("cannot write the fitted model: {message}")]
     Edit {
