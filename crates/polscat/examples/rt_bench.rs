@@ -69,6 +69,29 @@ fn worst(e: &[Estimate]) -> (f64, f64) {
     (w00, w)
 }
 
+/// The medians over the directions of `se00/m00` and of the largest `se_ij/m00` of the other
+/// elements: less noisy than the largest, which picks the upper tail of 179 replicate
+/// estimates of the errors.
+fn median(e: &[Estimate]) -> (f64, f64) {
+    let mid = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let se00 = e
+        .iter()
+        .map(|x| x.stderr[(0, 0)] / x.value[(0, 0)])
+        .collect();
+    let other = e
+        .iter()
+        .map(|x| {
+            (1..16)
+                .map(|k| x.stderr[(k / 4, k % 4)] / x.value[(0, 0)])
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    (mid(se00), mid(other))
+}
+
 fn scan(paths: &[usize]) {
     let geometries = in_plane(60.0, -89, 89, 1);
     println!(
@@ -77,8 +100,15 @@ fn scan(paths: &[usize]) {
         rayon::current_num_threads()
     );
     println!(
-        "{:>8} {:>9} {:>9} {:>10} {:>13} {:>13}",
-        "paths", "wall (s)", "CPU (s)", "flights", "max se00/m00", "max se_ij/m00"
+        "{:>8} {:>9} {:>9} {:>10} {:>13} {:>13} {:>13} {:>13}",
+        "paths",
+        "wall (s)",
+        "CPU (s)",
+        "flights",
+        "max se00/m00",
+        "max se_ij/m00",
+        "med se00/m00",
+        "med se_ij/m00"
     );
     for &n in paths {
         let m = white_paint(n);
@@ -90,8 +120,9 @@ fn scan(paths: &[usize]) {
         };
         let (p, d) = rt.paths(60f64.to_radians()).flights();
         let (w00, w) = worst(&e);
+        let (m00, m) = median(&e);
         println!(
-            "{n:>8} {wall:>9.3} {cpu:>9.3} {:>10} {w00:>13.4} {w:>13.4}",
+            "{n:>8} {wall:>9.3} {cpu:>9.3} {:>10} {w00:>13.4} {w:>13.4} {m00:>13.4} {m:>13.4}",
             p + d
         );
     }
