@@ -29,16 +29,36 @@ fn cpu_seconds() -> f64 {
     t(u.ru_utime) + t(u.ru_stime)
 }
 
-fn white_paint(samples: usize) -> Model {
+/// A model of one `radiative-transfer` component (binder index 1.5, rayleigh-hg) beneath
+/// Gaussian slopes of width `rms` (0: a flat surface).
+fn rt_model(rms: f64, g: f64, albedo: f64, samples: usize) -> Model {
+    let slopes = if rms > 0.0 {
+        format!("slopes = {{ distribution = \"gaussian\", rms = {rms} }}\n")
+    } else {
+        String::new()
+    };
     parse_model(
         &format!(
-            "[[component]]\ntype = \"radiative-transfer\"\nn = 1.5\n\
-             slopes = {{ distribution = \"gaussian\", rms = 0.3 }}\nphase = \"rayleigh-hg\"\n\
-             g = 0.3\nalbedo = 0.999\nsamples = {samples}\n"
+            "[[component]]\ntype = \"radiative-transfer\"\nn = 1.5\n{slopes}phase = \"rayleigh-hg\"\n\
+             g = {g}\nalbedo = {albedo}\nsamples = {samples}\n"
         ),
-        "white-paint.toml",
+        "rt.toml",
     )
     .unwrap()
+}
+
+/// The component of [`rt_model`].
+fn rt_component(rms: f64, g: f64, albedo: f64, samples: usize) -> RadiativeTransfer {
+    let m = rt_model(rms, g, albedo, samples);
+    let Component::RadiativeTransfer(rt) = &m.components()[0].component else {
+        unreachable!()
+    };
+    rt.clone()
+}
+
+/// The white paint of the speed target: rms 0.3, g 0.3, albedo 0.999.
+fn white_paint(samples: usize) -> Model {
+    rt_model(0.3, 0.3, 0.999, samples)
 }
 
 fn in_plane(theta_i: f64, from: i32, to: i32, step: usize) -> Vec<Geometry> {
@@ -129,17 +149,7 @@ fn scan(paths: &[usize]) {
 }
 
 fn smooth(albedo: f64, samples: usize) -> RadiativeTransfer {
-    let m = parse_model(
-        &format!(
-            "[[component]]\ntype = \"radiative-transfer\"\nn = 1.5\ng = 0.3\nalbedo = {albedo}\nsamples = {samples}\n"
-        ),
-        "smooth.toml",
-    )
-    .unwrap();
-    let Component::RadiativeTransfer(rt) = &m.components()[0].component else {
-        unreachable!()
-    };
-    rt.clone()
+    rt_component(0.0, 0.3, albedo, samples)
 }
 
 /// The largest differences between two scans: of m00 relative to m00, and of the other
@@ -234,21 +244,7 @@ fn azimuth() {
         "albedo", "rms", "g", "max Δm00/m00", "max Δmij/m00", "(se00/m00)", "(se/m00)", "max |Δ|/σ"
     );
     for (albedo, rms, g) in [(1.0, 0.0, 0.3), (0.999, 0.3, 0.3), (0.999, 0.3, 0.7)] {
-        let slopes = if rms > 0.0 {
-            format!("slopes = {{ distribution = \"gaussian\", rms = {rms} }}\n")
-        } else {
-            String::new()
-        };
-        let m = parse_model(
-            &format!(
-                "[[component]]\ntype = \"radiative-transfer\"\nn = 1.5\n{slopes}g = {g}\nalbedo = {albedo}\nsamples = 16384\n"
-            ),
-            "azimuth.toml",
-        )
-        .unwrap();
-        let Component::RadiativeTransfer(rt) = &m.components()[0].component else {
-            unreachable!()
-        };
+        let rt = &rt_component(rms, g, albedo, 16384);
         let full = rt.with_azimuth_orders(u32::MAX);
         let a: Vec<Estimate> = geometries.iter().map(|x| rt.estimate(x)).collect();
         let b: Vec<Estimate> = geometries.iter().map(|x| full.estimate(x)).collect();
@@ -275,21 +271,7 @@ fn deep() {
         (0.999, 0.3, 0.7),
         (1.0, 0.25, 0.69),
     ] {
-        let slopes = if rms > 0.0 {
-            format!("slopes = {{ distribution = \"gaussian\", rms = {rms} }}\n")
-        } else {
-            String::new()
-        };
-        let m = parse_model(
-            &format!(
-                "[[component]]\ntype = \"radiative-transfer\"\nn = 1.5\n{slopes}phase = \"rayleigh-hg\"\ng = {g}\nalbedo = {albedo}\nsamples = 65536\n"
-            ),
-            "deep.toml",
-        )
-        .unwrap();
-        let Component::RadiativeTransfer(rt) = &m.components()[0].component else {
-            unreachable!()
-        };
+        let rt = &rt_component(rms, g, albedo, 65536);
         let traced = rt.with_deep_return(false);
         let timed = |model: &RadiativeTransfer| {
             let c0 = cpu_seconds();

@@ -413,9 +413,8 @@ fn pigment_polarizance_and_retardance_fit_ptfe_better_and_give_its_circular_pola
     // n ≈ 1.06).
     let d = data();
     let evaluate = |file: &str| {
-        let text = std::fs::read_to_string(example(file))
-            .unwrap()
-            .replace("samples = 2048", "samples = 512");
+        let committed = std::fs::read_to_string(example(file)).unwrap();
+        let text = committed.replace("samples = 2048", "samples = 512");
         let problem = ScanFit::new(&text, file, &d, &["n".parse().unwrap()]).unwrap();
         let rows = problem.compare(&problem.start()).unwrap();
         let chi2 = |names: &[&str]| -> f64 {
@@ -436,7 +435,6 @@ fn pigment_polarizance_and_retardance_fit_ptfe_better_and_give_its_circular_pola
             .collect();
         // (At the committed 2048 paths: Pc is a few hundredths, as large as the Monte Carlo
         // error of 512 paths.)
-        let committed = std::fs::read_to_string(example(file)).unwrap();
         let model = parse_model(&committed, file).unwrap();
         let pc: Vec<f64> = model
             .estimate_many(&g)

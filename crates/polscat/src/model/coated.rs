@@ -6,13 +6,55 @@
 //! the coated surface's), whose amplitudes are complex even for lossless films; a bare
 //! non-absorbing binder takes the models' real fast paths instead.
 
+use crate::config::ParamError;
 use crate::geometry::Geometry;
 use crate::model::facet::facet_jones;
 use crate::phase::{PhaseFunction, PhaseKind, RAYLEIGH_NORM};
 use crate::polar::film::LagrangeTable;
-use crate::polar::{mueller_of_jones, Fresnel, Interface, Jones, Mueller, Side, SpBasis, Vec3};
+use crate::polar::{
+    mueller_of_jones, Coating, Complex, Film, Fresnel, Interface, Jones, Mueller, Side, SpBasis,
+    Vec3,
+};
 use crate::slope::SlopeDistribution;
 use std::sync::Arc;
+
+/// The binder of real index `n` coated with `films` (listed as grown on it) at vacuum
+/// wavelength `wavelength` (µm), or `None` without films.
+///
+/// # Errors
+/// [`ParamError`] naming `films` for a non-physical film or wavelength.
+pub(crate) fn coated_surface(
+    n: f64,
+    films: &[Film],
+    wavelength: f64,
+) -> Result<Option<Interface>, ParamError> {
+    if films.is_empty() {
+        return Ok(None);
+    }
+    let coating =
+        Coating::new(Complex::new(n, 0.0), films, wavelength).map_err(|e| ParamError {
+            key: "films".into(),
+            message: e.to_string(),
+        })?;
+    Ok(Some(Interface::coated(coating)))
+}
+
+/// Refuses a binder index `n` not above 1 beneath films, for a model that needs the coated
+/// surface's internal diffuse reflectance (integrated up to the critical angle).
+///
+/// # Errors
+/// [`ParamError`] naming `n`.
+pub(crate) fn require_critical_angle(n: f64) -> Result<(), ParamError> {
+    if n <= 1.0 {
+        return Err(ParamError {
+            key: "n".into(),
+            message: format!(
+                "value {n} must exceed 1 beneath films (the internal reflectance of a coated binder is integrated up to its critical angle)"
+            ),
+        });
+    }
+    Ok(())
+}
 
 /// The incident and scattered (reflected, upward) rays of a geometry with their bases.
 struct Rays {

@@ -1,6 +1,7 @@
 //! Volume scattering beneath a smooth interface: single scattering (THEORY.md Sec. 4) and
 //! totally diffuse scattering (Sec. 5).
 
+use super::coated::{coated_surface, require_critical_angle};
 use super::{Component, Mechanism};
 use crate::config::spec::range::UNIT;
 use crate::config::spec::shared::{ALBEDO, FILMS, G, N, PHASE, WEIGHT};
@@ -8,8 +9,8 @@ use crate::config::{ComponentSpec, Default, Dispersion, ParamError, ParamKind, P
 use crate::geometry::{Geometry, Mode};
 use crate::phase::{PhaseFunction, PhaseKind, RAYLEIGH_NORM};
 use crate::polar::{
-    internal_diffuse_reflectance, mueller_of_real_jones, Coating, Complex, Film, Interface,
-    Mueller, RealInterface, RealJones, SpBasis, Vec3,
+    internal_diffuse_reflectance, mueller_of_real_jones, Film, Interface, Mueller, RealInterface,
+    RealJones, SpBasis, Vec3,
 };
 use std::f64::consts::PI;
 
@@ -96,24 +97,6 @@ pub struct SingleScatter {
     coated: Option<Interface>,
     phase: PhaseFunction,
     albedo: f64,
-}
-
-/// The binder of real index `n` coated with `films` at `wavelength`, or `None` without
-/// films.
-fn coated_surface(
-    n: f64,
-    films: &[Film],
-    wavelength: f64,
-) -> Result<Option<Interface>, ParamError> {
-    if films.is_empty() {
-        return Ok(None);
-    }
-    let coating =
-        Coating::new(Complex::new(n, 0.0), films, wavelength).map_err(|e| ParamError {
-            key: "films".into(),
-            message: e.to_string(),
-        })?;
-    Ok(Some(Interface::coated(coating)))
 }
 
 impl Mechanism for SingleScatter {
@@ -281,15 +264,7 @@ impl Diffuse {
         let Some(coated) = coated_surface(self.surface.n(), films, wavelength)? else {
             return Ok(self);
         };
-        if self.surface.n() <= 1.0 {
-            return Err(ParamError {
-                key: "n".into(),
-                message: format!(
-                    "value {} must exceed 1 beneath films (the internal reflectance of a coated binder is integrated up to its critical angle)",
-                    self.surface.n()
-                ),
-            });
-        }
+        require_critical_angle(self.surface.n())?;
         let r = coated.internal_diffuse_reflectance();
         Ok(Diffuse {
             coated: Some(super::coated::DiffuseCrossings::new(coated)),

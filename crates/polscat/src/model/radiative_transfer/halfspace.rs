@@ -270,6 +270,31 @@ fn largest_column_change(x: &DMatrix<f64>, y: &DMatrix<f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The generators `A = ω B⁻ M⁻¹` and `C = ω B⁺ M⁻¹ − M⁻¹` of a thin layer on the streams
+/// `mu` (weights `w`), from the scattering probabilities between streams, each column
+/// normalized on the quadrature.
+fn generators(
+    density: impl Fn(f64) -> f64,
+    albedo: f64,
+    mu: &[f64],
+    w: &[f64],
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = mu.len();
+    let (same, other) = azimuthal_kernel(&density, mu);
+    let mut a = DMatrix::zeros(n, n);
+    let mut c = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let total: f64 = (0..n).map(|i| w[i] * (same[(i, j)] + other[(i, j)])).sum();
+        let scale = albedo / (total * mu[j]);
+        for i in 0..n {
+            a[(i, j)] = w[i] * other[(i, j)] * scale;
+            c[(i, j)] = w[i] * same[(i, j)] * scale;
+        }
+        c[(j, j)] -= 1.0 / mu[j];
+    }
+    (a, c)
+}
+
 impl HalfSpaceReturn {
     /// The return table of a half-space of scalar phase function `density(cos θ)` (sr⁻¹,
     /// integrating to 1 over the sphere) and single-scattering albedo `albedo` ω, on
@@ -286,21 +311,7 @@ impl HalfSpaceReturn {
         assert!(nodes >= 1, "at least one node per hemisphere");
         let n = nodes;
         let (mu, w) = hemisphere_nodes(n);
-        let (same, other) = azimuthal_kernel(&density, &mu);
-
-        // Scattering probabilities between streams, each column normalized on the
-        // quadrature; then the generators A = ω B⁻ M⁻¹ and C = ω B⁺ M⁻¹ − M⁻¹.
-        let mut a = DMatrix::zeros(n, n);
-        let mut c = DMatrix::zeros(n, n);
-        for j in 0..n {
-            let total: f64 = (0..n).map(|i| w[i] * (same[(i, j)] + other[(i, j)])).sum();
-            let scale = albedo / (total * mu[j]);
-            for i in 0..n {
-                a[(i, j)] = w[i] * other[(i, j)] * scale;
-                c[(i, j)] = w[i] * same[(i, j)] * scale;
-            }
-            c[(j, j)] -= 1.0 / mu[j];
-        }
+        let (a, c) = generators(&density, albedo, &mu, &w);
 
         let r = double_to_half_space(&a, &c, albedo, &mu, THIN_LAYER, albedo == 1.0);
         let mut returned = Vec::with_capacity(n);

@@ -88,6 +88,7 @@
 //! * In the plane of incidence each estimate is averaged with its mirror image, which
 //!   cancels the eight elements coupling `(I, Q)` with `(U, V)` (zero by symmetry).
 
+use super::coated::{coated_surface, require_critical_angle};
 use super::facet::{facet_jones, facet_projections};
 use super::rough_subsurface::{crossing_jones, REPLICATES};
 use super::{Component, Estimate, Mechanism};
@@ -101,7 +102,7 @@ use crate::phase::PhaseFunction;
 use crate::polar::fresnel::legendre_nodes;
 use crate::polar::{
     fresnel_coefficients, internal_diffuse_reflectance, mueller_of_jones, mueller_of_real_jones,
-    Coating, Complex, Film, Interface, Jones, Mueller, RealInterface, Side, SpBasis, Stokes, Vec3,
+    Complex, Film, Interface, Jones, Mueller, RealInterface, Side, SpBasis, Stokes, Vec3,
 };
 use crate::sampling::stream;
 use crate::slope::{normal_of_tilt, FacetDrawer, SlopeDistribution, VisibleSlopes};
@@ -498,20 +499,8 @@ impl RadiativeTransfer {
                 ..self
             });
         }
-        if n <= 1.0 {
-            return Err(ParamError {
-                key: "n".into(),
-                message: format!(
-                    "value {n} must exceed 1 beneath films (the internal reflectance of a coated binder is integrated up to its critical angle)"
-                ),
-            });
-        }
-        let coating =
-            Coating::new(Complex::new(n, 0.0), films, wavelength).map_err(|e| ParamError {
-                key: "films".into(),
-                message: e.to_string(),
-            })?;
-        let coated = Interface::coated(coating);
+        require_critical_angle(n)?;
+        let coated = coated_surface(n, films, wavelength)?.expect("films are given");
         Ok(RadiativeTransfer {
             internal_reflectance: coated.internal_diffuse_reflectance(),
             escape: Arc::new(escape_table(

@@ -58,6 +58,7 @@ mod coated;
 mod crossing;
 mod pairs;
 
+use super::coated::{coated_surface, require_critical_angle};
 use super::{Component, Estimate, Mechanism};
 use crate::config::spec::range::UNIT;
 use crate::config::spec::shared::{ALBEDO, FILMS, G, N, PHASE, SAMPLES, SEED, SLOPES, WEIGHT};
@@ -65,8 +66,8 @@ use crate::config::{ComponentSpec, Default, Dispersion, ParamError, ParamKind, P
 use crate::geometry::{Geometry, Mode};
 use crate::phase::PhaseFunction;
 use crate::polar::{
-    internal_diffuse_reflectance, BasisChange, Coating, Complex, Film, Interface, Mueller,
-    RealInterface, SpBasis, Stokes,
+    internal_diffuse_reflectance, BasisChange, Film, Interface, Mueller, RealInterface, SpBasis,
+    Stokes,
 };
 use crate::sampling::{Moments, StokesMoments, StreamKey};
 use crate::slope::{SlopeDistribution, VisibleSlopes};
@@ -341,20 +342,8 @@ impl RoughSubsurface {
                 ..self
             });
         }
-        if n <= 1.0 {
-            return Err(ParamError {
-                key: "n".into(),
-                message: format!(
-                    "value {n} must exceed 1 beneath films (the internal reflectance of a coated binder is integrated up to its critical angle)"
-                ),
-            });
-        }
-        let coating =
-            Coating::new(Complex::new(n, 0.0), films, wavelength).map_err(|e| ParamError {
-                key: "films".into(),
-                message: e.to_string(),
-            })?;
-        let coated = Interface::coated(coating);
+        require_critical_angle(n)?;
+        let coated = coated_surface(n, films, wavelength)?.expect("films are given");
         let r = coated.internal_diffuse_reflectance();
         Ok(RoughSubsurface {
             coated: Some(coated),

@@ -107,29 +107,6 @@ fn h_closed_form(omega: f64, mu: f64) -> f64 {
     (-mu / PI * integral).exp()
 }
 
-/// The generators `A`, `C` of [`HalfSpaceReturn::new`].
-fn generators(
-    density: impl Fn(f64) -> f64,
-    albedo: f64,
-    mu: &[f64],
-    w: &[f64],
-) -> (DMatrix<f64>, DMatrix<f64>) {
-    let n = mu.len();
-    let (same, other) = azimuthal_kernel(&density, mu);
-    let mut a = DMatrix::zeros(n, n);
-    let mut c = DMatrix::zeros(n, n);
-    for j in 0..n {
-        let total: f64 = (0..n).map(|i| w[i] * (same[(i, j)] + other[(i, j)])).sum();
-        let scale = albedo / (total * mu[j]);
-        for i in 0..n {
-            a[(i, j)] = w[i] * other[(i, j)] * scale;
-            c[(i, j)] = w[i] * same[(i, j)] * scale;
-        }
-        c[(j, j)] -= 1.0 / mu[j];
-    }
-    (a, c)
-}
-
 /// The returned flux moments `Σᵢ R[i][j] μᵢ^k`, `k = 0, 1, 2`, of node `j`.
 fn table_moments(table: &HalfSpaceReturn, j: usize) -> [f64; 3] {
     let r = table.reflection();
