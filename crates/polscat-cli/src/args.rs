@@ -2,8 +2,10 @@
 //! type of their own in the library; clap calls them (`value_parser = ...`), so an error
 //! names the option and the value.
 
+use anyhow::Context;
+use polscat::data::read_geometries;
 use polscat::data::GeometryRow;
-use polscat::eval::Scan;
+use polscat::eval::{Geometries, Scan};
 use polscat::Basis;
 
 /// A finite number.
@@ -81,5 +83,56 @@ impl InPlaneScan {
         self.scan
             .rows(self.incidence, 0.0)
             .map_err(|e| anyhow::anyhow!("--scan: {e}"))
+    }
+}
+
+/// The geometries of an evaluating command (`eval`, `color`): an in-plane scan at one
+/// incidence, or the rows of a geometry file.
+#[derive(clap::Args, Debug)]
+pub struct GeometryOptions {
+    /// Angle of incidence θi in degrees, in [0, 90).
+    #[arg(long, allow_hyphen_values = true, requires = "scan", value_parser = incidence)]
+    pub incidence: Option<f64>,
+    /// Signed in-plane scan of θs, START:STOP:STEP in degrees (negative = source side).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        requires = "incidence",
+        conflicts_with = "geometry"
+    )]
+    pub scan: Option<Scan>,
+    /// Azimuth φs of the scan in degrees (default 0, the plane of incidence).
+    #[arg(
+        long,
+        visible_alias = "phi",
+        allow_hyphen_values = true,
+        default_value = "0",
+        requires = "scan",
+        value_parser = number
+    )]
+    pub azimuth: f64,
+    /// CSV file whose header contains theta_i,theta_s,phi_s (degrees); other columns ignored.
+    #[arg(long, required_unless_present = "scan")]
+    pub geometry: Option<std::path::PathBuf>,
+}
+
+impl GeometryOptions {
+    /// The geometries, and what errors name as their source (the file, or `--scan`).
+    pub fn geometries(&self) -> anyhow::Result<(Geometries, String)> {
+        Ok(match (&self.geometry, self.scan, self.incidence) {
+            (Some(path), _, _) => (
+                Geometries::Rows(read_geometries(path)?),
+                path.display().to_string(),
+            ),
+            (None, Some(scan), theta_i) => (
+                Geometries::Scan {
+                    theta_i: theta_i.context("--incidence is required with --scan")?,
+                    scan,
+                    phi_s: self.azimuth,
+                },
+                "--scan".to_string(),
+            ),
+            (None, None, _) => anyhow::bail!("--scan or --geometry is required"),
+        })
     }
 }

@@ -7,10 +7,8 @@ use crate::figure::color::ColorFigure;
 use crate::figure::ImageFormat;
 use crate::io::{write_atomically, write_stdout};
 use crate::output::push_f64;
-use anyhow::Context;
 use polscat::color::{ColorRow, SpectralModel, Step, COLOR_COLUMNS};
-use polscat::data::read_geometries;
-use polscat::eval::{Geometries, Scan};
+use polscat::eval::Geometries;
 use polscat::Polarization;
 use std::path::PathBuf;
 
@@ -20,30 +18,8 @@ pub struct ColorArgs {
     /// Model file (TOML); its dispersions and spectral tables are evaluated at every
     /// wavelength of the colour grid (380–780 nm).
     pub model: PathBuf,
-    /// Angle of incidence θi in degrees, in [0, 90).
-    #[arg(long, allow_hyphen_values = true, requires = "scan", value_parser = args::incidence)]
-    pub incidence: Option<f64>,
-    /// Signed in-plane scan of θs, START:STOP:STEP in degrees (negative = source side).
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        requires = "incidence",
-        conflicts_with = "geometry"
-    )]
-    pub scan: Option<Scan>,
-    /// Azimuth φs of the scan in degrees (default 0, the plane of incidence).
-    #[arg(
-        long,
-        visible_alias = "azimuth",
-        allow_hyphen_values = true,
-        default_value = "0",
-        requires = "scan",
-        value_parser = args::number
-    )]
-    pub phi: f64,
-    /// CSV file whose header contains theta_i,theta_s,phi_s (degrees); other columns ignored.
-    #[arg(long, required_unless_present = "scan")]
-    pub geometry: Option<PathBuf>,
+    #[command(flatten)]
+    pub geometries: args::GeometryOptions,
     /// Incident polarization (s, p, 45, -45, R, L, unpolarized, or I,Q,U,V); default
     /// unpolarized, whose scattered intensity is m00.
     #[arg(long, allow_hyphen_values = true, default_value = "unpolarized")]
@@ -91,21 +67,7 @@ pub fn csv_of(rows: &[ColorRow]) -> String {
 pub fn run(a: ColorArgs) -> anyhow::Result<()> {
     let plot_format = a.plot.as_deref().map(ImageFormat::of).transpose()?;
     let spectral = SpectralModel::load(&a.model, a.step)?;
-    let (geometries, source) = match (&a.geometry, a.scan, a.incidence) {
-        (Some(path), _, _) => (
-            Geometries::Rows(read_geometries(path)?),
-            path.display().to_string(),
-        ),
-        (None, Some(scan), theta_i) => (
-            Geometries::Scan {
-                theta_i: theta_i.context("--incidence is required with --scan")?,
-                scan,
-                phi_s: a.phi,
-            },
-            "--scan".to_string(),
-        ),
-        (None, None, _) => anyhow::bail!("--scan or --geometry is required"),
-    };
+    let (geometries, source) = a.geometries.geometries()?;
     let rows_per_model = match &geometries {
         Geometries::Scan { scan, .. } => scan.len(),
         Geometries::Rows(r) => r.len(),
@@ -137,7 +99,7 @@ pub fn run(a: ColorArgs) -> anyhow::Result<()> {
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            match a.incidence {
+            match a.geometries.incidence {
                 Some(t) => format!("{name}: colour under D65 at θi = {t}°"),
                 None => format!("{name}: colour under D65"),
             }

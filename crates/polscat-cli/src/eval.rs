@@ -3,10 +3,8 @@
 
 use crate::args;
 use crate::output::{write_table, Format};
-use anyhow::Context;
 use polscat::config::ModelSource;
-use polscat::data::read_geometries;
-use polscat::eval::{EvalPlan, EvalRequest, Geometries, Output, PlanError, Scan};
+use polscat::eval::{EvalPlan, EvalRequest, Output, PlanError};
 use polscat::Polarization;
 use std::path::PathBuf;
 
@@ -15,29 +13,8 @@ use std::path::PathBuf;
 pub struct EvalArgs {
     /// Model file (TOML).
     pub model: PathBuf,
-    /// Angle of incidence θi in degrees, in [0, 90).
-    #[arg(long, allow_hyphen_values = true, requires = "scan", value_parser = args::incidence)]
-    pub incidence: Option<f64>,
-    /// Signed in-plane scan of θs, START:STOP:STEP in degrees (negative = source side).
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        requires = "incidence",
-        conflicts_with = "geometry"
-    )]
-    pub scan: Option<Scan>,
-    /// Azimuth φs of the scan in degrees (default 0, the plane of incidence).
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        default_value = "0",
-        requires = "scan",
-        value_parser = args::number
-    )]
-    pub azimuth: f64,
-    /// CSV file whose header contains theta_i,theta_s,phi_s (degrees); other columns ignored.
-    #[arg(long, required_unless_present = "scan")]
-    pub geometry: Option<PathBuf>,
+    #[command(flatten)]
+    pub geometries: args::GeometryOptions,
     /// Incident polarization (s, p, 45, -45, R, L, unpolarized, or I,Q,U,V): output the
     /// scattered Stokes vector and brdf, eta, dop, docp instead of the Mueller matrix.
     #[arg(long, allow_hyphen_values = true)]
@@ -95,23 +72,10 @@ pub fn monte_carlo_progress(
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let model = ModelSource::load(&a.model)?.with_wavelength(a.wavelength.wavelength)?;
-    let geometries = match (&a.geometry, a.scan, a.incidence) {
-        (Some(path), _, _) => Geometries::Rows(read_geometries(path)?),
-        (None, Some(scan), theta_i) => Geometries::Scan {
-            theta_i: theta_i.context("--incidence is required with --scan")?,
-            scan,
-            phi_s: a.azimuth,
-        },
-        (None, None, _) => anyhow::bail!("--scan or --geometry is required"),
-    };
+    let (geometries, source) = a.geometries.geometries()?;
     let output = match a.polarization {
         None => Output::Mueller,
         Some(p) => Output::Parameters(p),
-    };
-    // Errors name the scan or the geometry file, and the row.
-    let source = match &a.geometry {
-        Some(path) => path.display().to_string(),
-        None => "--scan".to_string(),
     };
     let request = EvalRequest::new(geometries, output)
         .with_stderr(a.stderr)
