@@ -13,6 +13,11 @@
 //! `… -- azimuth`: what tracing depolarized paths in depth alone neglects, against the same
 //! models traced in three dimensions throughout (in and out of the plane, flat and rough).
 //!
+//! `… -- adding`: the deterministic solution (`method = "adding-doubling"`) of the scan of
+//! `scan`: wall and CPU time from the model file to the last direction, and its
+//! discretization error against a finer solution (more nodes and modes), beside the Monte
+//! Carlo estimate of 16 384 paths.
+//!
 //! `… -- deep`: what the deep return of a half-space neglects and saves, against the same
 //! models with every excursion beneath the deep plane traced step by step (the scan of
 //! `scan`, flat and rough, lossless and absorbing).
@@ -299,12 +304,79 @@ fn deep() {
     }
 }
 
+/// The white paint, or another model of the same keys, solved by adding–doubling.
+fn adding_model(keys: &str) -> Model {
+    parse_model(
+        &format!(
+            "[[component]]\ntype = \"radiative-transfer\"\nmethod = \"adding-doubling\"\n{keys}\n"
+        ),
+        "ad.toml",
+    )
+    .unwrap()
+}
+
+fn adding() {
+    let geometries = in_plane(60.0, -89, 89, 1);
+    let cases = [
+        (
+            "white paint (n 1.5, rms 0.3, g 0.3, ω 0.999)",
+            "n = 1.5\nslopes = { distribution = \"gaussian\", rms = 0.3 }\ng = 0.3\nalbedo = 0.999",
+        ),
+        (
+            "PTFE (e) (n 1.0567, rms 0.256, g 0.695, ω 1, d 0.25, π 0.25, δ₀ −24°)",
+            "n = 1.05665\nslopes = { distribution = \"gaussian\", rms = 0.25604 }\ng = 0.69518\nalbedo = 1.0\ndepolarization = 0.2508\npolarizance = 0.25\nretardance = -24.4",
+        ),
+    ];
+    println!(
+        "adding-doubling, θi = 60°, θs = −89…89° by 1° ({} directions), {} threads",
+        geometries.len(),
+        rayon::current_num_threads()
+    );
+    for (name, keys) in cases {
+        let m = adding_model(keys);
+        let (t0, c0) = (Instant::now(), cpu_seconds());
+        let e = m.estimate_many(&geometries);
+        let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
+        let Component::RadiativeTransfer(rt) = &m.components()[0].component else {
+            unreachable!()
+        };
+        let (nodes, modes) = rt.adding_resolution();
+        let fine = Model::new(
+            polscat::geometry::Mode::Reflection,
+            vec![polscat::model::Weighted {
+                weight: 1.0,
+                component: Component::RadiativeTransfer(
+                    rt.with_resolution(nodes * 3 / 2, modes * 3 / 2),
+                ),
+            }],
+        )
+        .unwrap();
+        let reference = fine.estimate_many(&geometries);
+        let (d00, d, _, _, _) = compare(&e, &reference);
+        println!("{name}");
+        println!("  wall {wall:.3} s, CPU {cpu:.3} s; against 1.5× the nodes and modes: max |Δm00|/m00 {d00:.1e}, max |Δm_ij|/m00 {d:.1e}");
+        let mc = rt_model_keys(keys, 16384).estimate_many(&geometries);
+        let (d00, d, s00, s, sigmas) = compare(&e, &mc);
+        println!("  against 16 384 paths: max |Δm00|/m00 {d00:.1e} (their se {s00:.1e}), max |Δm_ij|/m00 {d:.1e} (se {s:.1e}), max |Δ|/σ {sigmas:.2}");
+    }
+}
+
+/// A Monte Carlo `radiative-transfer` model of the given keys and paths.
+fn rt_model_keys(keys: &str, samples: usize) -> Model {
+    parse_model(
+        &format!("[[component]]\ntype = \"radiative-transfer\"\n{keys}\nsamples = {samples}\n"),
+        "mc.toml",
+    )
+    .unwrap()
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("truncation") => truncation(),
         Some("azimuth") => azimuth(),
         Some("deep") => deep(),
+        Some("adding") => adding(),
         Some("scan") | None => {
             let paths: Vec<usize> = args.iter().skip(1).map(|s| s.parse().unwrap()).collect();
             scan(if paths.is_empty() {

@@ -18,8 +18,8 @@ pub use facet::Facet;
 pub use lambertian::Lambertian;
 pub use maxwell_beard::MaxwellBeard;
 pub use radiative_transfer::{
-    flight_escape, Paths, RadiativeTransfer, RadiativeTransferParams, MAX_PATHS, POLARIZED_ORDERS,
-    TRACED_ORDERS,
+    flight_escape, Incidence, Method, Paths, RadiativeTransfer, RadiativeTransferParams,
+    FACET_NODES, MAX_PATHS, POLARIZED_ORDERS, TRACED_ORDERS,
 };
 pub use rough_subsurface::{
     IncidentSide, RoughSubsurface, RoughSubsurfaceParams, Sampling, MAX_SAMPLES,
@@ -171,6 +171,13 @@ impl Component {
         dispatch!(self, c => c.is_monte_carlo())
     }
 
+    /// Whether the geometries of one angle of incidence share work of this component
+    /// ([`Component::prepare`]): the Monte Carlo components, and radiative transfer by
+    /// adding–doubling.
+    pub fn shares_work(&self) -> bool {
+        self.is_monte_carlo() || matches!(self, Component::RadiativeTransfer(_))
+    }
+
     /// The Mueller matrix (sr⁻¹) at one geometry in a supported mode: the exact value, or
     /// for a Monte Carlo component its estimate.
     #[inline]
@@ -191,7 +198,10 @@ impl Component {
     pub fn prepare(&self, theta_i: f64) -> Option<Prepared> {
         match self {
             Component::RoughSubsurface(r) => Some(Prepared::Facets(r.incident_side(theta_i))),
-            Component::RadiativeTransfer(r) => Some(Prepared::Paths(r.paths(theta_i))),
+            Component::RadiativeTransfer(r) => Some(match r.method() {
+                Method::MonteCarlo => Prepared::Paths(r.paths(theta_i)),
+                Method::AddingDoubling => Prepared::Transfer(r.incidence(theta_i)),
+            }),
             _ => None,
         }
     }
@@ -245,6 +255,9 @@ pub enum Prepared {
     Facets(IncidentSide),
     /// The incident paths of `radiative-transfer`.
     Paths(std::sync::Arc<Paths>),
+    /// The upwelling radiance of `radiative-transfer` solved by adding–doubling (kept by
+    /// the component too, which finds it there).
+    Transfer(std::sync::Arc<Incidence>),
 }
 
 /// A component with its incoherent weight.
@@ -362,6 +375,12 @@ impl Model {
         self.components.iter().any(|w| w.component.is_monte_carlo())
     }
 
+    /// Whether any component shares work between the geometries of one angle of incidence
+    /// ([`Component::shares_work`]).
+    pub fn shares_work(&self) -> bool {
+        self.components.iter().any(|w| w.component.shares_work())
+    }
+
     /// [`Model::estimate_many`], calling `progress(k)` each time `k` more geometries are
     /// done (from any thread; the counts add up to `geometries.len()`), for a front end's
     /// progress display.
@@ -374,7 +393,7 @@ impl Model {
         geometries: &[Geometry],
         progress: &(dyn Fn(usize) + Sync),
     ) -> Vec<Estimate> {
-        if !self.is_monte_carlo() {
+        if !self.shares_work() {
             let out = geometries
                 .par_iter()
                 .with_min_len(256)
@@ -429,7 +448,7 @@ impl Model {
         if changes.iter().all(BasisChange::is_identity) {
             return self.estimate_many_with_progress(geometries, progress);
         }
-        if !self.is_monte_carlo() {
+        if !self.shares_work() {
             let out = geometries
                 .par_iter()
                 .zip(changes)
@@ -540,7 +559,7 @@ impl Model {
         s_in: impl Fn(usize) -> Stokes + Sync,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Vec<StokesEstimate> {
-        let mc = self.is_monte_carlo();
+        let mc = self.shares_work();
         let stokes_at = |g: &Geometry, prepared: &Batch, s_in: &Stokes| {
             let mut value = Stokes::zeros();
             let mut covariance = Mueller::zeros();
@@ -586,7 +605,7 @@ impl Model {
             .components
             .iter()
             .map(|w| {
-                if !w.component.is_monte_carlo() {
+                if !w.component.shares_work() {
                     return Vec::new();
                 }
                 thetas

@@ -102,7 +102,8 @@ use crate::phase::PhaseFunction;
 use crate::polar::fresnel::legendre_nodes;
 use crate::polar::{
     fresnel_coefficients, internal_diffuse_reflectance, mueller_of_jones, mueller_of_real_jones,
-    Complex, Film, Interface, Jones, Mueller, RealInterface, Side, SpBasis, Stokes, Vec3,
+    Complex, Film, Fresnel, Interface, Jones, Mueller, RealInterface, RealJones, Side, SpBasis,
+    Stokes, Vec3,
 };
 use crate::sampling::stream;
 use crate::slope::{normal_of_tilt, FacetDrawer, SlopeDistribution, VisibleSlopes};
@@ -113,6 +114,7 @@ use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
 use std::sync::{Arc, Mutex};
 
+mod adding;
 mod escape;
 mod halfspace;
 mod next_event;
@@ -120,6 +122,8 @@ mod paths;
 #[cfg(test)]
 mod tests;
 
+use adding::TransferCache;
+pub use adding::{Incidence, FACET_NODES};
 pub use escape::flight_escape;
 use escape::{escape_table, EscapeTable};
 use halfspace::HalfSpaceReturn;
@@ -196,6 +200,31 @@ pub struct RadiativeTransfer {
     /// for a finite layer, or when switched off to measure what it neglects.
     deep: Option<Arc<DeepReturn>>,
     cache: PathCache,
+    method: Method,
+    transfer: TransferCache,
+    /// Hemisphere nodes and highest Fourier mode of the adding–doubling solution (`None`:
+    /// chosen from the phase function).
+    resolution: Option<(usize, usize)>,
+}
+
+/// How a [`RadiativeTransfer`] is solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Light paths traced by Monte Carlo, with standard errors.
+    MonteCarlo,
+    /// Vector adding–doubling in azimuthal Fourier modes: deterministic, every order, or
+    /// the first alone, or every order but the first.
+    AddingDoubling,
+}
+
+impl Method {
+    /// The name of the method in a model file.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::MonteCarlo => "monte-carlo",
+            Method::AddingDoubling => "adding-doubling",
+        }
+    }
 }
 
 /// The excursions of depolarized walks beneath a plane deep in a half-space, as one draw
@@ -323,6 +352,7 @@ impl Mechanism for RadiativeTransfer {
             ParamSpec::new("max_order", "highest scattering order kept, or \"all\" (the default)", "", ParamKind::Integer(ORDER), Default::Name("all")),
             ParamSpec::new("samples", "light paths per angle of incidence, shared by every scattered direction", "", ParamKind::Integer(PATH_COUNT), Default::Number(4096.0)),
             SEED,
+            ParamSpec::new("method", "how the transfer is solved: \"monte-carlo\" (light paths, with standard errors; any orders) or \"adding-doubling\" (deterministic vector adding-doubling in azimuthal Fourier modes: every order, max_order = 1 or min_order = 2; samples and seed unused)", "", ParamKind::Choice(&["monte-carlo", "adding-doubling"]), Default::Name("monte-carlo")),
             FILMS,
             WEIGHT,
         ],
@@ -376,21 +406,28 @@ impl Mechanism for RadiativeTransfer {
             samples: p.number("samples")? as usize,
             seed: p.number("seed")? as u64,
         })?
-        .with_films(&p.films()?, p.wavelength())
+        .with_films(&p.films()?, p.wavelength())?
+        .with_method(match p.name("method")? {
+            "adding-doubling" => Method::AddingDoubling,
+            _ => Method::MonteCarlo,
+        })
     }
 
     #[inline]
-    fn evaluate(&self, g: &Geometry, _: Mode) -> Mueller {
-        self.estimate(g).value
+    fn evaluate(&self, g: &Geometry, mode: Mode) -> Mueller {
+        self.estimate_in(g, mode).value
     }
 
     #[inline]
     fn estimate_in(&self, g: &Geometry, _: Mode) -> Estimate {
-        self.estimate(g)
+        match self.method {
+            Method::MonteCarlo => self.estimate(g),
+            Method::AddingDoubling => self.transfer_estimate(g),
+        }
     }
 
     fn is_monte_carlo(&self) -> bool {
-        true
+        self.method == Method::MonteCarlo
     }
 }
 
@@ -466,6 +503,9 @@ impl RadiativeTransfer {
             escape: Arc::new(escape_table(n, None, slopes, thickness, &phase)),
             deep: deep_return(&phase, albedo, thickness),
             cache: PathCache::default(),
+            method: Method::MonteCarlo,
+            transfer: TransferCache::default(),
+            resolution: None,
         })
     }
 
@@ -496,6 +536,7 @@ impl RadiativeTransfer {
                 )),
                 coated: None,
                 cache: PathCache::default(),
+                transfer: TransferCache::default(),
                 ..self
             });
         }
@@ -512,6 +553,7 @@ impl RadiativeTransfer {
             )),
             coated: Some(coated),
             cache: PathCache::default(),
+            transfer: TransferCache::default(),
             ..self
         })
     }

@@ -175,11 +175,7 @@ impl RadiativeTransfer {
         let cos_i = k.dot(&normal).clamp(0.0, 1.0);
         let k_r = (k - normal * (2.0 * cos_i)).normalize();
         let b_r = SpBasis::of(&k_r);
-        // Binder → air: relative index 1/n; beyond the critical angle |r| = 1 with a phase.
-        let f = match &self.coated {
-            None => fresnel_coefficients(cos_i, Complex::new(1.0 / self.n, 0.0)),
-            Some(coated) => coated.amplitudes(Side::Binder, cos_i),
-        };
+        let f = self.binder_amplitudes(cos_i);
         let r00 = 0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr());
         if !polarized {
             return (k_r, b_r, None, r00, None);
@@ -199,14 +195,60 @@ impl RadiativeTransfer {
             None if f.r_s.im != 0.0 || f.r_p.im != 0.0 => Some([0.0; 4]),
             None => None,
         };
-        let m = if f.r_s.im == 0.0 && f.r_p.im == 0.0 {
-            mueller_of_real_jones(&(a * f.r_s.re + b * f.r_p.re))
-        } else {
-            let j: Jones =
-                a.map(|x| Complex::new(x, 0.0)) * f.r_s + b.map(|x| Complex::new(x, 0.0)) * f.r_p;
-            mueller_of_jones(&j)
-        };
-        (k_r, b_r, Some(m), r00, transmitted)
+        (
+            k_r,
+            b_r,
+            Some(reflection_mueller(&a, &b, &f)),
+            r00,
+            transmitted,
+        )
+    }
+
+    /// The binder-side reflection amplitudes at the local cosine `cos_i`: binder → air,
+    /// relative index `1/n`, beyond the critical angle `|r| = 1` with a phase; the coated
+    /// amplitudes beneath films.
+    #[inline]
+    pub(super) fn binder_amplitudes(&self, cos_i: f64) -> Fresnel {
+        match &self.coated {
+            None => fresnel_coefficients(cos_i, Complex::new(1.0 / self.n, 0.0)),
+            Some(coated) => coated.amplitudes(Side::Binder, cos_i),
+        }
+    }
+
+    /// The internal reflection of the upward ray `k` (basis `basis`) at the facet `normal`:
+    /// the reflected direction, its basis, and the Mueller matrix between the global bases.
+    pub(super) fn internal_reflection(
+        &self,
+        k: &Vec3,
+        basis: &SpBasis,
+        normal: &Vec3,
+    ) -> (Vec3, SpBasis, Mueller) {
+        let cos_i = k.dot(normal).clamp(0.0, 1.0);
+        let k_r = (k - normal * (2.0 * cos_i)).normalize();
+        let b_r = SpBasis::of(&k_r);
+        let f = self.binder_amplitudes(cos_i);
+        let (a, b) = facet_projections(k, basis, &k_r, &b_r, normal);
+        (k_r, b_r, reflection_mueller(&a, &b, &f))
+    }
+
+    /// The light refracted in along `k_i` (basis `b_i`) through the facet `normal`: its
+    /// internal direction, basis and the Mueller transmittance between the global bases;
+    /// `None` when the refracted ray would point up.
+    pub(super) fn enter(
+        &self,
+        k_i: &Vec3,
+        b_i: &SpBasis,
+        normal: &Vec3,
+    ) -> Option<(Vec3, SpBasis, Mueller)> {
+        let cos_i = (-k_i.dot(normal)).clamp(0.0, 1.0);
+        let (k_t, cos_t) = RealInterface::new(self.n).refract(k_i, normal, cos_i);
+        if k_t.z >= 0.0 {
+            return None;
+        }
+        let k = k_t.normalize();
+        let basis = SpBasis::of(&k);
+        let t1 = self.crossing(k_i, b_i, &k, &basis, normal, cos_i, cos_t);
+        Some((k, basis, t1))
     }
 
     /// A direction scattered from `k` with `cos θ` drawn from the phase function's `m00`
@@ -299,16 +341,9 @@ impl RadiativeTransfer {
         if weight == 0.0 {
             return out;
         }
-        let n = self.n;
-        let cos_i = (-k_i.dot(&normal)).clamp(0.0, 1.0);
-        let surface = RealInterface::new(n);
-        let (k_t, cos_t) = surface.refract(k_i, &normal, cos_i);
-        if k_t.z >= 0.0 {
+        let Some((mut k, mut basis, t1)) = self.enter(k_i, b_i, &normal) else {
             return out;
-        }
-        let mut k = k_t.normalize();
-        let mut basis = SpBasis::of(&k);
-        let t1 = self.crossing(k_i, b_i, &k, &basis, &normal, cos_i, cos_t);
+        };
         // The path matrix of the light travelling now, until the first vertex of order
         // above `polarized_orders` depolarizes it; from then on the light arriving at a
         // vertex has the intensity `s` (times the path's row) and the light leaving one the
@@ -695,6 +730,20 @@ pub(super) struct Surfacing {
     pub(super) k: Vec3,
     /// The optical length of the flight that meets the interface.
     pub(super) ell: f64,
+}
+
+/// The Mueller matrix of a reflection of amplitudes `f` with the facet projections `a`
+/// (on the local s) and `b` (on the local p) between the global bases: real when neither
+/// amplitude has a phase.
+#[inline]
+fn reflection_mueller(a: &RealJones, b: &RealJones, f: &Fresnel) -> Mueller {
+    if f.r_s.im == 0.0 && f.r_p.im == 0.0 {
+        mueller_of_real_jones(&(a * f.r_s.re + b * f.r_p.re))
+    } else {
+        let j: Jones =
+            a.map(|x| Complex::new(x, 0.0)) * f.r_s + b.map(|x| Complex::new(x, 0.0)) * f.r_p;
+        mueller_of_jones(&j)
+    }
 }
 
 /// A uniform point `(cos φ, sin φ)` on the unit circle, by Marsaglia's polar rejection (no
