@@ -54,3 +54,22 @@ def test_monte_carlo_errors_propagate_to_stokes_and_parameters(rough):
     p = rough.parameters(40.0, ts, 0.0, polarization="p", stderr=True)
     np.testing.assert_array_equal(p["brdf_se"], s_se[:, 0])
     assert np.all(p["dop_se"] > 0)
+
+
+def test_radiative_transfer_by_adding_doubling_is_deterministic_and_agrees_with_the_paths():
+    keys = """
+[[component]]
+type = "radiative-transfer"
+n = 1.5
+g = 0.3
+albedo = 0.9
+"""
+    exact = polscat.Model.from_toml(keys + 'method = "adding-doubling"\n', origin="ad.toml")
+    paths = polscat.Model.from_toml(keys + "samples = 16384\nseed = 3\n", origin="mc.toml")
+    ts = np.array([-60.0, 0.0, 45.0])
+    m, se = exact.mueller(60.0, ts, 0.0, stderr=True)
+    # No sampling: no standard errors, and the same numbers every time.
+    np.testing.assert_array_equal(se, np.zeros_like(se))
+    np.testing.assert_array_equal(m, exact.mueller(60.0, ts, 0.0))
+    mc, mc_se = paths.mueller(60.0, ts, 0.0, stderr=True)
+    assert np.all(np.abs(m - mc) <= 4.5 * mc_se + 2e-4)

@@ -269,7 +269,7 @@ fn adding_doubling_agrees_with_the_monte_carlo_paths_in_an_absorbing_paint() {
                 &det.estimate(&g),
                 &mc.estimate(&g),
                 4.5,
-                1e-3,
+                2e-4,
                 &format!("{surface} {g:?}"),
             );
         }

@@ -470,3 +470,20 @@ fn plane_basis_data_at_back_scattering_are_refused_naming_the_line() {
         "{msg}"
     );
 }
+
+#[test]
+fn a_paint_solved_by_adding_doubling_is_fitted_back_to_its_parameters() {
+    // Deterministic radiative transfer: a smooth χ², the difference step held above the
+    // doubling's rounding noise, and the truth recovered within its standard errors.
+    let paint = |g: f64, d: f64| {
+        format!(
+            "[[component]]\ntype = \"facet\"\nn = 1.5\nslopes = {{ distribution = \"gaussian\", rms = 0.3 }}\n\n\
+             [[component]]\ntype = \"radiative-transfer\"\nmethod = \"adding-doubling\"\nn = 1.5\n\
+             slopes = {{ distribution = \"gaussian\", rms = 0.3 }}\ng = {g}\nalbedo = 0.999\ndepolarization = {d}\n"
+        )
+    };
+    let data = synthetic(&paint(0.3, 0.2), &scan(-80.0, 80.0, 5.0), 3);
+    let report = run(&paint(0.2, 0.05), &data, &["g", "depolarization"]).unwrap();
+    assert_within_sigmas(&report, &[0.3, 0.2], 4.0);
+    assert!(!report.monte_carlo, "{report:?}");
+}

@@ -30,7 +30,8 @@ pub struct FitRequest {
     /// The solver's iteration limit.
     pub max_iterations: usize,
     /// The relative step of the forward-difference Jacobian (`None`: the solver's default,
-    /// raised to [`super::MONTE_CARLO_DIFFERENCE_STEP`] for Monte Carlo models).
+    /// raised to [`super::MONTE_CARLO_DIFFERENCE_STEP`] for Monte Carlo models and to
+    /// [`super::ADDING_DOUBLING_DIFFERENCE_STEP`] for models solved by adding–doubling).
     pub difference_step: Option<f64>,
     /// The vacuum wavelength (µm) of the data rows without a `wavelength` column
     /// (`None`: the model file's).

@@ -55,7 +55,8 @@ pub use job::{summary, FitJob, FitOutcome, FitRequest};
 pub use lm::{LeastSquares, LevenbergMarquardt, Minimum, Progress, Termination};
 pub use params::{edit_model_text, FreeParameter, FreeSpec, ParamKey, ParamPath, Wavelengths};
 pub use report::{
-    fit, Comparison, FitReport, FittedParameter, WavelengthChi2, MONTE_CARLO_DIFFERENCE_STEP,
+    fit, Comparison, FitReport, FittedParameter, WavelengthChi2, ADDING_DOUBLING_DIFFERENCE_STEP,
+    MONTE_CARLO_DIFFERENCE_STEP,
 };
 
 use crate::config::{self, ConfigError};
@@ -632,6 +633,19 @@ impl ScanFit {
         Ok(e.stderr.iter().any(|&s| s > 0.0))
     }
 
+    /// Whether the model has a component solved by adding–doubling, whose result rounding
+    /// leaves noisy at about 1e-6 (a lossless half-space's doubling).
+    ///
+    /// # Errors
+    /// As [`ScanFit::model_at`].
+    pub fn is_adding_doubling(&self) -> Result<bool, FitError> {
+        let model = self.model_at(&self.start())?;
+        Ok(model.components().iter().any(|w| {
+            matches!(&w.component, crate::model::Component::RadiativeTransfer(r)
+                if r.method() == crate::model::Method::AddingDoubling)
+        }))
+    }
+
     /// Every measured value beside the model's prediction with parameters `x`, in data
     /// order (for plots and residual tables).
     ///
@@ -693,7 +707,7 @@ impl ScanFit {
 
     /// One model's estimates at `points`.
     fn estimates_of(model: &Model, points: &[&Point]) -> Vec<Estimate> {
-        if model.is_monte_carlo() {
+        if model.shares_work() {
             let geometries: Vec<_> = points.iter().map(|p| p.geometry).collect();
             let changes: Vec<_> = points.iter().map(|p| p.change).collect();
             return model.estimate_many_changed(&geometries, &changes, &|_| {});

@@ -119,6 +119,12 @@ impl FitReport {
 /// 1e-3 spans them.
 pub const MONTE_CARLO_DIFFERENCE_STEP: f64 = 1e-3;
 
+/// The smallest relative difference step of the Jacobian for models solved by
+/// adding–doubling: the doubling of a lossless half-space leaves rounding noise of about
+/// 1e-6 relative in the result, which a step of 1e-4 turns into about 1 % of a derivative
+/// (docs/src/radiative-transfer.md).
+pub const ADDING_DOUBLING_DIFFERENCE_STEP: f64 = 1e-4;
+
 /// Runs `solver` on `problem` and computes the report. `observe` sees each iteration.
 ///
 /// # Errors
@@ -139,6 +145,12 @@ pub fn fit(
         solver
             .clone()
             .with_difference_step(solver.difference_step().max(MONTE_CARLO_DIFFERENCE_STEP))
+    } else if problem.is_adding_doubling()? {
+        solver.clone().with_difference_step(
+            solver
+                .difference_step()
+                .max(ADDING_DOUBLING_DIFFERENCE_STEP),
+        )
     } else {
         solver.clone()
     };

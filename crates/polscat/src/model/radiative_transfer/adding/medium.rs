@@ -15,9 +15,14 @@ use rayon::prelude::*;
 const THIN: f64 = 1.0 / (1u64 << 24) as f64;
 
 /// The thickest a half-space's doubling goes when its transmission has not fallen below
-/// [`CONVERGED`] (a lossless medium, whose reflection approaches its limit like `1/τ`); the
-/// limit is then extrapolated from the last two doublings.
-const THICKEST: f64 = 65_536.0;
+/// [`CONVERGED`] (a lossless medium, whose reflection approaches its limit like
+/// `R∞ − a/τ + b/τ² − …`): the limit is then extrapolated from the last three doublings,
+/// `(8 R(4τ) − 6 R(2τ) + R(τ))/3`, exact to `O(1/τ³)` (about 1e-6 here). Doubling further
+/// would cost accuracy rather than gain it: a lossless layer's doubling loses about 2e-10
+/// of its reflection per unit optical depth to rounding, which ill-conditioned solves
+/// amplify, and that noise, unlike the extrapolation's error, is not smooth in the
+/// parameters (a fit's difference steps would see it).
+const THICKEST: f64 = 2048.0;
 
 /// A half-space's doubling stops when no element of its transmission exceeds this.
 const CONVERGED: f64 = 1e-13;
@@ -261,13 +266,14 @@ pub(super) fn reflection(
     if tau.is_infinite() {
         let mut layer = Layer::thin(nodes, phase, m, THIN);
         let mut thickness = THIN;
-        let mut previous = layer.r.clone();
+        // R(τ/4), R(τ/2) of the current thickness τ.
+        let mut earlier: [DMatrix<f64>; 2] = [layer.r.clone(), layer.r.clone()];
         while layer.transmitted() > CONVERGED {
             if thickness >= THICKEST {
-                // Lossless: R(∞) − R(τ) ∝ 1/τ, so R(∞) ≈ 2 R(2τ) − R(τ).
-                return &layer.r * 2.0 - previous;
+                return (&layer.r * 8.0 - &earlier[1] * 6.0 + &earlier[0]) / 3.0;
             }
-            previous = layer.r.clone();
+            let [_, half] = earlier;
+            earlier = [half, layer.r.clone()];
             layer = layer.doubled();
             thickness *= 2.0;
         }

@@ -59,15 +59,13 @@ use std::sync::Arc;
 impl RadiativeTransfer {
     /// The Gauss nodes per hemisphere and the highest Fourier mode of the adding–doubling
     /// solution: [`RadiativeTransfer::with_resolution`]'s, or those chosen from the phase
-    /// function (16 nodes for `|g| ≤ 0.5` beneath a binder with a critical angle, 24 up to
-    /// `|g| = 0.8` or without one, 32 beyond; modes to where `|g|^m < 1e-6`, plus 2, within
-    /// 12…48).
+    /// function by brackets of `|g|` ([`resolution`]: 16 nodes and modes to 14 up to 0.35,
+    /// to 24 up to 0.55, beneath a binder with a critical angle, 24 otherwise; 24 and 40 up
+    /// to 0.8; 32 and 48 beyond).
     pub fn adding_resolution(&self) -> (usize, usize) {
         let g = self.phase.hg.g().abs();
-        self.resolution.unwrap_or((
-            node_count(g, critical_split(self.n).is_some()),
-            mode_count(g),
-        ))
+        self.resolution
+            .unwrap_or_else(|| resolution(g, critical_split(self.n).is_some()))
     }
 
     /// The same model with the adding–doubling solution on `nodes` Gauss nodes per
@@ -356,27 +354,24 @@ pub(super) fn critical_split(n: f64) -> Option<f64> {
     (n > 1.0 && c > 0.05 && c < 0.95).then_some(c)
 }
 
-/// Hemisphere nodes for a phase function of asymmetry `|g|`, beneath a binder with a
-/// critical angle (`split`) or without. Without one, light enters and leaves the medium at
-/// grazing angles too, where the reflection `∝ 1/(μ + μ')` needs more nodes.
-pub(super) fn node_count(g: f64, split: bool) -> usize {
-    match (g <= 0.5, g <= 0.8) {
-        (true, _) if split => 16,
-        (true, _) | (false, true) => 24,
-        _ => 32,
-    }
-}
-
-/// The highest Fourier mode for a phase function of asymmetry `|g|`: where `|g|^m` falls
-/// below 1e-6 (the azimuthal content of Henyey–Greenstein), two more for Rayleigh's
-/// `cos 2φ`, at least 12 (the rough interface's lobes) and at most 48.
-pub(super) fn mode_count(g: f64) -> usize {
-    let hg = if g > 0.0 {
-        (1e-6f64.ln() / g.ln()).ceil()
+/// The Gauss nodes per hemisphere and the highest Fourier mode for a phase function of
+/// asymmetry `|g|`, beneath a binder with a critical angle (`split`) or without (where light
+/// also enters and leaves the medium at grazing angles, and the reflection `∝ 1/(μ + μ')`
+/// needs more nodes). The modes reach where `|g|^m` (the azimuthal content of
+/// Henyey–Greenstein) is below about 1e-6 at the top of each bracket, two more for
+/// Rayleigh's `cos 2φ`. Both are constant within brackets of `|g|` (0.35, 0.55, 0.8), so
+/// that a fit's difference steps do not meet a change of resolution but at their edges.
+pub(super) fn resolution(g: f64, split: bool) -> (usize, usize) {
+    let nodes = |fewest: usize| if split { fewest } else { fewest.max(24) };
+    if g <= 0.35 {
+        (nodes(16), 14)
+    } else if g <= 0.55 {
+        (nodes(16), 24)
+    } else if g <= 0.8 {
+        (24, 40)
     } else {
-        0.0
-    };
-    (hg as usize + 2).clamp(12, 48)
+        (32, 48)
+    }
 }
 
 impl Transfer {
