@@ -457,3 +457,33 @@ fn pigment_polarizance_and_retardance_fit_ptfe_better_and_give_its_circular_pola
         assert!(*y < -0.02, "(e) Pc {y}");
     }
 }
+
+#[test]
+fn the_deterministic_transfer_fits_ptfe_best_and_reproduces_its_report() {
+    // Model (f): (e) solved by adding-doubling and fitted from (e)'s values. Deterministic,
+    // so the committed fitted file gives exactly the χ² of its report, below (e)'s.
+    let d = data();
+    let file = "facet-radiative-transfer-adding-fitted.toml";
+    let text = std::fs::read_to_string(example(file)).unwrap();
+    let problem = ScanFit::new(&text, file, &d, &["n".parse().unwrap()]).unwrap();
+    let chi2: f64 = problem
+        .compare(&problem.start())
+        .unwrap()
+        .iter()
+        .map(|c| c.residual * c.residual)
+        .sum();
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(example("facet-radiative-transfer-adding-report.json")).unwrap(),
+    )
+    .unwrap();
+    let reported = report["chi2"].as_f64().unwrap();
+    // The file holds the fitted values to ten digits.
+    assert!(
+        (chi2 - reported).abs() < 1e-4 * reported,
+        "{chi2} vs {reported}"
+    );
+    assert!(
+        chi2 < 0.8 * 117_196.0,
+        "(f) χ² {chi2} against (e)'s 117 196"
+    );
+}
