@@ -1,16 +1,15 @@
 //! The deterministic solution of the radiative transfer (`method = "adding-doubling"`):
-//! against Chandrasekhar's exact Rayleigh half-space, the single-scattering models, energy
-//! conservation, reciprocity, its own discretization, and the Monte Carlo paths where
-//! their approximations vanish.
+//! against Chandrasekhar's exact Rayleigh half-space, the single-scattering models,
+//! reciprocity, its own discretization, and the Monte Carlo paths where their
+//! approximations vanish. (Its white furnaces are beside the paths' in
+//! `radiative_transfer.rs`.)
 
 use polscat::config::parse_model;
-use polscat::integrate::{self, Options};
 use polscat::model::RadiativeTransfer;
-use polscat::polar::{fresnel_coefficients, Complex};
-use polscat::{Component, Geometry, Model, Mueller, Stokes};
+use polscat::{Component, Geometry, Model, Mueller};
 
 mod common;
-use common::assert_within;
+use common::{assert_within, reciprocal_partner};
 
 fn model(text: &str) -> Model {
     parse_model(text, "test.toml").unwrap()
@@ -33,12 +32,6 @@ fn component(m: &Model) -> RadiativeTransfer {
 
 fn geometry(ti: f64, ts: f64, ps: f64) -> Geometry {
     Geometry::from_degrees(ti, ts, ps).unwrap()
-}
-
-/// The unpolarized specular Fresnel reflectance of the air → binder surface.
-fn fresnel_reflectance(theta_i: f64, n: f64) -> f64 {
-    let f = fresnel_coefficients(theta_i.cos(), Complex::new(n, 0.0));
-    0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr())
 }
 
 /// The rows `theta_i, theta_s, phi_s, m00 … m33` of a reference table.
@@ -92,48 +85,6 @@ fn adding_doubling_reproduces_chandrasekhars_rayleigh_half_space() {
             }
             assert_eq!(e.stderr, Mueller::zeros(), "deterministic");
         }
-    }
-}
-
-#[test]
-fn a_lossless_half_space_returns_all_the_light_not_reflected_by_adding_doubling() {
-    let m = ad("n = 1.5\ng = 0.3\nalbedo = 1.0");
-    let options = Options {
-        rel_tol: 2e-5,
-        abs_tol: 1e-7,
-        max_panels: 60,
-    };
-    for theta in [0.0f64, 30.0, 60.0, 80.0] {
-        let t = theta.to_radians();
-        let h =
-            integrate::hemispherical(&m, t, &Stokes::new(1.0, 0.0, 0.0, 0.0), &options).unwrap();
-        let expect = 1.0 - fresnel_reflectance(t, 1.5);
-        assert!(
-            (h.stokes[0] - expect).abs() <= 3e-4,
-            "θi = {theta}°: {} vs 1 − R_F = {expect}",
-            h.stokes[0]
-        );
-    }
-}
-
-#[test]
-fn a_lossless_layer_over_a_white_substrate_returns_all_the_light_by_adding_doubling() {
-    let m = ad("n = 1.5\ng = 0.3\nalbedo = 1.0\nthickness = 2.0\nsubstrate = 1.0");
-    let options = Options {
-        rel_tol: 2e-5,
-        abs_tol: 1e-7,
-        max_panels: 60,
-    };
-    for theta in [0.0f64, 60.0] {
-        let t = theta.to_radians();
-        let h =
-            integrate::hemispherical(&m, t, &Stokes::new(1.0, 0.0, 0.0, 0.0), &options).unwrap();
-        let expect = 1.0 - fresnel_reflectance(t, 1.5);
-        assert!(
-            (h.stokes[0] - expect).abs() <= 3e-4,
-            "θi = {theta}°: {} vs {expect}",
-            h.stokes[0]
-        );
     }
 }
 
@@ -199,13 +150,6 @@ fn orders_by_adding_doubling_add_up() {
         let total = all.mueller(&g);
         assert!((sum - total).abs().max() <= 1e-12 * total[(0, 0)], "{g:?}");
     }
-}
-
-/// `Q M(s → i)ᵀ Q`, `Q = diag(1, 1, −1, 1)`: what reciprocity makes of the reverse path
-/// (THEORY.md Sec. 1).
-fn reciprocal_partner(m: &Mueller) -> Mueller {
-    let q = Mueller::from_diagonal(&nalgebra::Vector4::new(1.0, 1.0, -1.0, 1.0));
-    q * m.transpose() * q
 }
 
 #[test]

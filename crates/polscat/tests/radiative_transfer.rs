@@ -4,11 +4,10 @@
 
 use polscat::config::parse_model;
 use polscat::integrate::{self, Options};
-use polscat::polar::{fresnel_coefficients, Complex};
 use polscat::{Estimate, Geometry, Model, Mueller, Stokes};
 
 mod common;
-use common::assert_within;
+use common::{assert_within, fresnel_reflectance, reciprocal_partner};
 
 fn model(text: &str) -> Model {
     parse_model(text, "test.toml").unwrap()
@@ -20,12 +19,6 @@ fn rt(keys: &str) -> Model {
         "[[component]]\ntype = \"radiative-transfer\"\n{}\n",
         keys.trim()
     ))
-}
-
-/// The unpolarized specular Fresnel reflectance of the air → binder surface.
-fn fresnel_reflectance(theta_i: f64, n: f64) -> f64 {
-    let f = fresnel_coefficients(theta_i.cos(), Complex::new(n, 0.0));
-    0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr())
 }
 
 fn geometry(ti: f64, ts: f64, ps: f64) -> Geometry {
@@ -85,47 +78,50 @@ fn first_order_beneath_a_rough_surface_is_the_single_term_of_rough_subsurface() 
         assert!((a.value[(0, 0)] - m00).abs() < 0.03 * m00);
     }
 }
-#[test]
-fn white_furnace_beneath_a_smooth_surface_returns_all_light_not_reflected() {
-    // ω = 1, τ = ∞: every ray that enters eventually leaves.
-    let m = rt("n = 1.5\ng = 0.3\nalbedo = 1.0\nsamples = 1024");
-    let unpolarized = Stokes::new(1.0, 0.0, 0.0, 0.0);
+/// The hemispherical integral of `m00 cos θs` for unpolarized light at each `θi` (degrees)
+/// is `1 − R_F(θi)` within `tolerance`.
+fn returns_all_light_not_reflected(m: &Model, thetas: &[f64], tolerance: f64, what: &str) {
     let options = Options {
-        rel_tol: 2e-4,
-        abs_tol: 1e-6,
+        rel_tol: 2e-5,
+        abs_tol: 1e-7,
         max_panels: 60,
     };
-    for theta in [0.0f64, 30.0, 60.0, 80.0] {
+    for &theta in thetas {
         let t = theta.to_radians();
-        let h = integrate::hemispherical(&m, t, &unpolarized, &options).unwrap();
+        let h = integrate::hemispherical(m, t, &Stokes::new(1.0, 0.0, 0.0, 0.0), &options).unwrap();
         let expect = 1.0 - fresnel_reflectance(t, 1.5);
         assert!(
-            (h.stokes[0] - expect).abs() <= 1e-3,
-            "θi = {theta}°: {} vs 1 − R_F = {expect} (error estimate {})",
+            (h.stokes[0] - expect).abs() <= tolerance,
+            "{what}, θi = {theta}°: {} vs 1 − R_F = {expect} (error estimate {})",
             h.stokes[0],
             h.error
         );
     }
 }
 
+/// The Monte Carlo paths (1024, energy conserved path by path, to 1e-3) and the
+/// adding–doubling solution (to its discretization, 3e-4) of one model.
+const METHODS: [(&str, f64); 2] = [
+    ("samples = 1024", 1e-3),
+    ("method = \"adding-doubling\"", 3e-4),
+];
+
+#[test]
+fn white_furnace_beneath_a_smooth_surface_returns_all_light_not_reflected() {
+    // ω = 1, τ = ∞: every ray that enters eventually leaves.
+    for (method, tolerance) in METHODS {
+        let m = rt(&format!("n = 1.5\ng = 0.3\nalbedo = 1.0\n{method}"));
+        returns_all_light_not_reflected(&m, &[0.0, 30.0, 60.0, 80.0], tolerance, method);
+    }
+}
+
 #[test]
 fn finite_layer_over_a_white_substrate_returns_all_light_not_reflected() {
-    let m = rt("n = 1.5\ng = 0.3\nalbedo = 1.0\nthickness = 2.0\nsubstrate = 1.0\nsamples = 1024");
-    let options = Options {
-        rel_tol: 2e-4,
-        abs_tol: 1e-6,
-        max_panels: 60,
-    };
-    for theta in [0.0f64, 60.0] {
-        let t = theta.to_radians();
-        let h =
-            integrate::hemispherical(&m, t, &Stokes::new(1.0, 0.0, 0.0, 0.0), &options).unwrap();
-        let expect = 1.0 - fresnel_reflectance(t, 1.5);
-        assert!(
-            (h.stokes[0] - expect).abs() <= 1e-3,
-            "θi = {theta}°: {} vs {expect}",
-            h.stokes[0]
-        );
+    for (method, tolerance) in METHODS {
+        let m = rt(&format!(
+            "n = 1.5\ng = 0.3\nalbedo = 1.0\nthickness = 2.0\nsubstrate = 1.0\n{method}"
+        ));
+        returns_all_light_not_reflected(&m, &[0.0, 60.0], tolerance, method);
     }
 }
 
@@ -154,12 +150,6 @@ fn zero_albedo_scatters_nothing() {
         let e = m.estimate(&geometry(40.0, 20.0, 30.0));
         assert_eq!(e.value, Mueller::zeros(), "{keys}");
     }
-}
-
-/// `Q Fᵀ Q`, `Q = diag(1, 1, −1, 1)`: the reciprocal partner of THEORY.md Sec. 1.
-fn reciprocal_partner(m: &Mueller) -> Mueller {
-    let q = Mueller::from_diagonal(&nalgebra::Vector4::new(1.0, 1.0, -1.0, 1.0));
-    q * m.transpose() * q
 }
 
 #[test]

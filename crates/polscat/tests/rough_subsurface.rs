@@ -3,7 +3,10 @@
 
 use polscat::config::parse_model;
 use polscat::model::RoughSubsurface;
-use polscat::{Component, Estimate, Geometry, Model, Mueller};
+use polscat::{Component, Estimate, Geometry, Model};
+
+mod common;
+use common::reciprocal_partner;
 
 fn model(text: &str) -> Model {
     parse_model(text, "test.toml").unwrap()
@@ -106,12 +109,6 @@ fn nearly_smooth_surface_equals_single_scatter_plus_diffuse() {
             }
         }
     }
-}
-
-/// `F(θi, θs, φs) = Q F(θs, θi, −φs)ᵀ Q` (THEORY.md Sec. 1), `Q = diag(1, 1, −1, 1)`.
-fn reciprocal_partner(m: &Mueller) -> Mueller {
-    let q = Mueller::from_diagonal(&nalgebra::Vector4::new(1.0, 1.0, -1.0, 1.0));
-    q * m.transpose() * q
 }
 
 #[test]

@@ -262,6 +262,21 @@ pub fn transmission_model() -> impl Strategy<Value = Model> {
     })
 }
 
+/// `Q Fᵀ Q`, `Q = diag(1, 1, −1, 1)`: the reciprocal partner of THEORY.md Sec. 1, what
+/// reciprocity makes of the Mueller matrix of the reverse path.
+pub fn reciprocal_partner(m: &Mueller) -> Mueller {
+    let q = Mueller::from_diagonal(&nalgebra::Vector4::new(1.0, 1.0, -1.0, 1.0));
+    q * m.transpose() * q
+}
+
+/// The unpolarized specular Fresnel reflectance of the air → binder surface of index `n`
+/// at the angle of incidence `theta_i` (radians).
+pub fn fresnel_reflectance(theta_i: f64, n: f64) -> f64 {
+    let f =
+        polscat::polar::fresnel_coefficients(theta_i.cos(), polscat::polar::Complex::new(n, 0.0));
+    0.5 * (f.r_s.norm_sqr() + f.r_p.norm_sqr())
+}
+
 /// Two Monte Carlo estimates agree: `|a − b| ≤ k sqrt(σa² + σb²) + floor` for every element.
 pub fn assert_within(a: &Estimate, b: &Estimate, k: f64, floor: f64, what: &str) {
     for r in 0..4 {
