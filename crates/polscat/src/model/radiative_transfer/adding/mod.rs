@@ -21,7 +21,7 @@
 //!
 //! * **The medium** (pigment beneath an index-matched, transparent top): its reflection `R`
 //!   by adding–doubling from a layer `2⁻²⁴` thick to a half-space (until its transmission
-//!   falls below 1e-13; a lossless half-space is extrapolated in `1/τ` from `τ = 65 536`)
+//!   falls below 1e-13; a lossless half-space is extrapolated in `1/τ` from `τ = 2048`)
 //!   or to the layer's thickness over its Lambertian substrate ([`medium`]).
 //! * **The interface from inside**: the internal reflection `ρ` — Fresnel's complex
 //!   binder → air amplitudes, through facets drawn from the projected area the upward ray
