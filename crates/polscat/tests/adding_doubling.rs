@@ -235,3 +235,22 @@ fn adding_doubling_refuses_orders_it_does_not_separate_naming_the_key() {
         assert!(e.contains(key) && e.contains("monte-carlo"), "{e}");
     }
 }
+
+#[test]
+fn a_film_of_the_binders_own_index_changes_nothing_by_adding_doubling() {
+    // The coated amplitudes (THEORY.md Sec. 14) on exactly the bare surface's physics, at
+    // the entry, the exits and every internal reflection; an antireflecting film lets more
+    // light in and out.
+    let bare = ad(WHITE_PAINT);
+    let matched = ad(&format!(
+        "{WHITE_PAINT}\nfilms = [{{ n = 1.5, thickness = 0.1 }}]"
+    ));
+    let antireflecting = ad(&format!(
+        "{WHITE_PAINT}\nfilms = [{{ n = 1.22, thickness = 0.13 }}]"
+    ));
+    for g in [geometry(60.0, 0.0, 0.0), geometry(30.0, 50.0, 135.0)] {
+        let (a, b) = (bare.mueller(&g), matched.mueller(&g));
+        assert!((a - b).abs().max() <= 1e-9 * a[(0, 0)], "{g:?}\n{a}\n{b}");
+        assert!(antireflecting.mueller(&g)[(0, 0)] > a[(0, 0)], "{g:?}");
+    }
+}
