@@ -42,14 +42,10 @@ fn rt_model(rms: f64, g: f64, albedo: f64, samples: usize) -> Model {
     } else {
         String::new()
     };
-    parse_model(
-        &format!(
-            "[[component]]\ntype = \"radiative-transfer\"\nn = 1.5\n{slopes}phase = \"rayleigh-hg\"\n\
-             g = {g}\nalbedo = {albedo}\nsamples = {samples}\n"
-        ),
-        "rt.toml",
+    rt_model_keys(
+        &format!("n = 1.5\n{slopes}phase = \"rayleigh-hg\"\ng = {g}\nalbedo = {albedo}"),
+        samples,
     )
-    .unwrap()
 }
 
 /// The component of [`rt_model`].
@@ -304,17 +300,6 @@ fn deep() {
     }
 }
 
-/// The white paint, or another model of the same keys, solved by adding–doubling.
-fn adding_model(keys: &str) -> Model {
-    parse_model(
-        &format!(
-            "[[component]]\ntype = \"radiative-transfer\"\nmethod = \"adding-doubling\"\n{keys}\n"
-        ),
-        "ad.toml",
-    )
-    .unwrap()
-}
-
 fn adding() {
     let geometries = in_plane(60.0, -89, 89, 1);
     let cases = [
@@ -333,7 +318,7 @@ fn adding() {
         rayon::current_num_threads()
     );
     for (name, keys) in cases {
-        let m = adding_model(keys);
+        let m = model_of(&format!("{keys}\nmethod = \"adding-doubling\""));
         let (t0, c0) = (Instant::now(), cpu_seconds());
         let e = m.estimate_many(&geometries);
         let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
@@ -363,9 +348,14 @@ fn adding() {
 
 /// A Monte Carlo `radiative-transfer` model of the given keys and paths.
 fn rt_model_keys(keys: &str, samples: usize) -> Model {
+    model_of(&format!("{keys}\nsamples = {samples}"))
+}
+
+/// A model of one `radiative-transfer` component with the given keys.
+fn model_of(keys: &str) -> Model {
     parse_model(
-        &format!("[[component]]\ntype = \"radiative-transfer\"\n{keys}\nsamples = {samples}\n"),
-        "mc.toml",
+        &format!("[[component]]\ntype = \"radiative-transfer\"\n{keys}\n"),
+        "rt.toml",
     )
     .unwrap()
 }

@@ -216,6 +216,9 @@ impl Component {
             (Component::RadiativeTransfer(r), Some(Prepared::Paths(paths))) => {
                 r.estimate_with(paths, g)
             }
+            (Component::RadiativeTransfer(r), Some(Prepared::Transfer(incidence))) => {
+                r.estimate_with_incidence(incidence, g)
+            }
             _ => self.estimate(g, mode),
         }
     }
@@ -255,8 +258,7 @@ pub enum Prepared {
     Facets(IncidentSide),
     /// The incident paths of `radiative-transfer`.
     Paths(std::sync::Arc<Paths>),
-    /// The upwelling radiance of `radiative-transfer` solved by adding–doubling (kept by
-    /// the component too, which finds it there).
+    /// The upwelling radiance of `radiative-transfer` solved by adding–doubling.
     Transfer(std::sync::Arc<Incidence>),
 }
 

@@ -112,9 +112,10 @@ use rand::Rng;
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 mod adding;
+mod cache;
 mod escape;
 mod halfspace;
 mod next_event;
@@ -124,6 +125,7 @@ mod tests;
 
 use adding::TransferCache;
 pub use adding::{Incidence, FACET_NODES};
+use cache::KeyedCache;
 pub use escape::flight_escape;
 use escape::{escape_table, EscapeTable};
 use halfspace::HalfSpaceReturn;
@@ -259,33 +261,12 @@ fn deep_return(phase: &PhaseFunction, albedo: f64, thickness: f64) -> Option<Arc
 }
 
 /// The paths of the angles of incidence traced most recently. Paths are a pure function of
-/// the model and `θi`, so the cache changes no result; it spares a scan evaluated in
-/// several batches (an integral refined round by round) tracing the same paths again. A
-/// clone starts empty, so a model changed through a `with_…` method never sees the paths
-/// of the original.
-#[derive(Default)]
-struct PathCache(Mutex<Vec<(u64, Arc<Paths>)>>);
+/// the model and `θi`; keeping them spares a scan evaluated in several batches (an integral
+/// refined round by round) tracing the same paths again.
+type PathCache = KeyedCache<Paths, CACHED_ANGLES>;
 
 /// Angles of incidence whose paths [`PathCache`] holds.
 const CACHED_ANGLES: usize = 6;
-
-impl Clone for PathCache {
-    fn clone(&self) -> Self {
-        PathCache::default()
-    }
-}
-
-impl PartialEq for PathCache {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::fmt::Debug for PathCache {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("PathCache")
-    }
-}
 
 /// The parameters of a [`RadiativeTransfer`] (THEORY.md Sec. 13), named as in the model
 /// file.
@@ -761,29 +742,7 @@ impl RadiativeTransfer {
     /// The paths of angle of incidence `theta_i` (radians): traced, or taken from the
     /// cache of the angles traced most recently.
     pub fn paths(&self, theta_i: f64) -> Arc<Paths> {
-        let bits = theta_i.to_bits();
-        if let Some((_, p)) = self
-            .cache
-            .0
-            .lock()
-            .expect("no panics while the cache is held")
-            .iter()
-            .find(|(b, _)| *b == bits)
-        {
-            return Arc::clone(p);
-        }
-        let paths = Arc::new(self.trace_paths(theta_i));
-        let mut cache = self
-            .cache
-            .0
-            .lock()
-            .expect("no panics while the cache is held");
-        if !cache.iter().any(|(b, _)| *b == bits) {
-            if cache.len() == CACHED_ANGLES {
-                cache.remove(0);
-            }
-            cache.push((bits, Arc::clone(&paths)));
-        }
-        paths
+        self.cache
+            .get_or_compute(theta_i.to_bits(), || self.trace_paths(theta_i))
     }
 }

@@ -44,6 +44,7 @@
 mod medium;
 mod surface;
 
+use super::cache::KeyedCache;
 use super::{Method, RadiativeTransfer};
 use crate::config::ParamError;
 use crate::geometry::{Geometry, Mode};
@@ -126,13 +127,18 @@ impl RadiativeTransfer {
     /// The adding–doubling estimate at one geometry (no standard errors: it is
     /// deterministic).
     pub(super) fn transfer_estimate(&self, g: &Geometry) -> Estimate {
+        self.estimate_with_incidence(&self.incidence(g.theta_i), g)
+    }
+
+    /// The adding–doubling estimate at one geometry from the upwelling radiance solved for
+    /// its angle of incidence ([`RadiativeTransfer::incidence`]).
+    pub fn estimate_with_incidence(&self, incidence: &Incidence, g: &Geometry) -> Estimate {
         let orders = self.orders().expect("orders checked with the method");
-        let incidence = self.transfer.incidence(self, orders, g.theta_i);
         Estimate {
             value: self
                 .transfer
                 .transfer(self, orders)
-                .mueller(self, &incidence, g),
+                .mueller(self, incidence, g),
             stderr: Mueller::zeros(),
         }
     }
@@ -220,20 +226,32 @@ pub(super) struct Modes {
     max: usize,
     /// The azimuths `φ_p = pπ/P` of the trapezoidal rule on `[0, π]`.
     phi: Vec<f64>,
-    /// Its weights, doubled (the kernel's mirror symmetry gives `[π, 2π]`).
-    weight: Vec<f64>,
+    /// Its weights, doubled (the kernel's mirror symmetry gives `[π, 2π]`), times
+    /// `cos mφ_p` and `sin mφ_p`: `[m][p]`.
+    cos: Vec<Vec<f64>>,
+    sin: Vec<Vec<f64>>,
 }
 
 impl Modes {
     fn new(max: usize) -> Modes {
         let intervals = (2 * max + 2).max(64);
         let h = PI / intervals as f64;
+        let phi: Vec<f64> = (0..=intervals).map(|p| p as f64 * h).collect();
+        let weight = |p: usize| if p == 0 || p == intervals { h } else { 2.0 * h };
+        let table = |f: fn(f64) -> f64| -> Vec<Vec<f64>> {
+            (0..=max)
+                .map(|m| {
+                    (0..=intervals)
+                        .map(|p| weight(p) * f(m as f64 * phi[p]))
+                        .collect()
+                })
+                .collect()
+        };
         Modes {
             max,
-            phi: (0..=intervals).map(|p| p as f64 * h).collect(),
-            weight: (0..=intervals)
-                .map(|p| if p == 0 || p == intervals { h } else { 2.0 * h })
-                .collect(),
+            cos: table(f64::cos),
+            sin: table(f64::sin),
+            phi,
         }
     }
 
@@ -248,10 +266,9 @@ impl Modes {
         (0..=self.max)
             .map(|m| {
                 let (mut c, mut s) = (Mueller::zeros(), Mueller::zeros());
-                for ((x, &p), &w) in samples.iter().zip(&self.phi).zip(&self.weight) {
-                    let (sin_m, cos_m) = (m as f64 * p).sin_cos();
-                    c += x * (w * cos_m);
-                    s += x * (w * sin_m);
+                for ((x, &wc), &ws) in samples.iter().zip(&self.cos[m]).zip(&self.sin[m]) {
+                    c += x * wc;
+                    s += x * ws;
                 }
                 for a in 0..4 {
                     for b in 0..4 {
@@ -623,54 +640,21 @@ impl Transfer {
 }
 
 /// The [`Transfer`] of a model, built on first use, and the upwelling radiance of the angles
-/// of incidence evaluated most recently. Each is computed outside the lock (a computation
-/// runs parallel loops, whose threads may meanwhile ask for it again), so two threads asking
-/// at once may both compute it; the first stored is kept. A clone starts empty, so a model
-/// changed through a `with_…` method never sees the solution of the original.
-#[derive(Default)]
+/// of incidence evaluated most recently (each computed outside the lock, [`KeyedCache`]).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub(super) struct TransferCache {
-    transfer: std::sync::Mutex<Option<Arc<Transfer>>>,
-    incidences: std::sync::Mutex<Vec<(u64, Arc<Incidence>)>>,
+    transfer: KeyedCache<Transfer, 1>,
+    incidences: KeyedCache<Incidence, CACHED_INCIDENCES>,
 }
 
 /// Angles of incidence whose upwelling radiance [`TransferCache`] keeps.
 const CACHED_INCIDENCES: usize = 16;
 
-impl Clone for TransferCache {
-    fn clone(&self) -> Self {
-        TransferCache::default()
-    }
-}
-
-impl PartialEq for TransferCache {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::fmt::Debug for TransferCache {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("TransferCache")
-    }
-}
-
 impl TransferCache {
     /// The solved medium and interface of `rt`.
     pub(super) fn transfer(&self, rt: &RadiativeTransfer, orders: Orders) -> Arc<Transfer> {
-        let held = self
-            .transfer
-            .lock()
-            .expect("no panics while the cache is held")
-            .clone();
-        if let Some(t) = held {
-            return t;
-        }
-        let built = Arc::new(Transfer::new(rt, orders));
-        let mut slot = self
-            .transfer
-            .lock()
-            .expect("no panics while the cache is held");
-        Arc::clone(slot.get_or_insert(built))
+        self.transfer
+            .get_or_compute(0, || Transfer::new(rt, orders))
     }
 
     /// The upwelling radiance for `theta_i`.
@@ -680,29 +664,8 @@ impl TransferCache {
         orders: Orders,
         theta_i: f64,
     ) -> Arc<Incidence> {
-        let bits = theta_i.to_bits();
-        let found = self
-            .incidences
-            .lock()
-            .expect("no panics while the cache is held")
-            .iter()
-            .find(|(b, _)| *b == bits)
-            .map(|(_, i)| Arc::clone(i));
-        if let Some(i) = found {
-            return i;
-        }
-        let computed = Arc::new(self.transfer(rt, orders).incidence(rt, theta_i));
-        let mut cache = self
-            .incidences
-            .lock()
-            .expect("no panics while the cache is held");
-        if let Some((_, i)) = cache.iter().find(|(b, _)| *b == bits) {
-            return Arc::clone(i);
-        }
-        if cache.len() == CACHED_INCIDENCES {
-            cache.remove(0);
-        }
-        cache.push((bits, Arc::clone(&computed)));
-        computed
+        self.incidences.get_or_compute(theta_i.to_bits(), || {
+            self.transfer(rt, orders).incidence(rt, theta_i)
+        })
     }
 }
